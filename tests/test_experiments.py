@@ -18,9 +18,13 @@ def test_bundled_experiments_match_the_paper():
     assert amp.amp.hidden == [1024, 512] and amp.amp.gradient_penalty == 10.0
     dm32 = load_experiment("dm32")
     assert dm32.ppo.actor_hidden == [512, 256] and dm32.ppo.activation == "elu"
-    # DM-32 departs from the prototype's std 0.05 / Adam 3e-4, which did not learn here (README, "Training").
-    assert dm32.ppo.learning_rate == 1e-4 and dm32.ppo.init_std == 0.2 and not dm32.ppo.learn_std
-    assert dm32.ppo.desired_kl is None
+    # The DM configs depart from the prototype's std 0.05 / Adam 3e-4, which did not learn here (README, "Training").
+    for name in ("dm4", "dm16", "dm32", "dm16-wr"):
+        ppo = load_experiment(name).ppo
+        assert ppo.learning_rate == 1e-4 and ppo.init_std == 0.2 and not ppo.learn_std and ppo.desired_kl is None
+    # Every experiment runs on the default physics: 1/120 s steps, 4 per 30 Hz control step.
+    assert all(load_experiment(n).sim.control_dt == pytest.approx(1 / 30) for n in experiment_names())
+    assert dm32.sim.timestep == pytest.approx(1 / 120) and dm32.sim.substeps == 4
     assert dm32.train.num_envs == 64 and dm32.train.total_samples == 3_000_000
 
 

@@ -133,3 +133,14 @@ def test_learning_curves_plot(tmp_path):
     (tmp_path / "summary.json").write_text(json.dumps(summary))
     plot_learning_curves([tmp_path / "summary.json"], tmp_path / "curves.png")
     assert (tmp_path / "curves.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_time_budget_stops_early_with_a_saved_policy_and_summary(tmp_path, capsys):
+    trainer = Trainer(tiny(iterations=6), tmp_path / "run", progress=False, tensorboard=False)
+    summary = trainer.train(max_minutes=1e-9)  # spent after the first iteration
+    assert summary["iterations"] == 1 and summary["stopped_by"].startswith("time budget")
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["iterations"] == 1
+    resumed = Trainer(tiny(iterations=6), tmp_path / "run", progress=False, tensorboard=False)
+    assert resumed.train(resume=True)["iterations"] == 6  # the checkpoint was written at the stop
+    assert main(["train", "quick", "--minutes", "0", "--out", str(tmp_path / "q")]) == 2
+    assert "--minutes must be positive" in capsys.readouterr().err

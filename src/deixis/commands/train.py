@@ -15,6 +15,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the config's train.seed)")
     p.add_argument("--samples", type=int, default=None, help="override the sample budget (train.total_samples)")
+    p.add_argument("--minutes", type=float, default=None,
+                   help="stop after this much training time (resumed time included), as if the budget were reached")
     p.add_argument("--sim-threads", type=int, default=None,
                    help="MuJoCo threads (sim.nthread; 0 = all CPUs); results do not depend on it")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -40,9 +42,11 @@ def run(args: argparse.Namespace) -> int:
         if args.sim_threads < 0:
             raise DeixisError(f"--sim-threads must be 0 (all CPUs) or more, got {args.sim_threads}")
         exp.sim = exp.sim.with_updates(nthread=args.sim_threads)
+    if args.minutes is not None and not args.minutes > 0:
+        raise DeixisError(f"--minutes must be positive, got {args.minutes}")
     out = Path(args.out) if args.out else Path("runs") / exp.name
     trainer = Trainer(exp, out, progress=not args.no_progress)
-    summary = trainer.train(resume=args.resume)
+    summary = trainer.train(resume=args.resume, max_minutes=args.minutes)
     if not summary.get("interrupted"):
         print(json.dumps(summary, indent=2))
         print(f"policy: {out / 'policy.pt'}")

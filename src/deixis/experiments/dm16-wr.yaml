@@ -16,10 +16,9 @@ ppo:
   actor_hidden: [512, 256]
   critic_hidden: [512, 256]
   activation: elu
-  init_std: 0.05
+  init_std: 0.2  # 0.05 with Adam: every update moved the mean by a large fraction of a std (README)
   learn_std: false
-  learning_rate: 3.0e-4
-  desired_kl: 0.01  # adapt the step size: at a fixed 3e-4 the approximate KL per update reached 0.5-50
+  learning_rate: 1.0e-4
   gamma: 0.95
   gae_lambda: 0.95
   clip_ratio: 0.2

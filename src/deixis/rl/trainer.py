@@ -205,8 +205,9 @@ class Trainer:
                           if k in log})
         return log
 
-    def train(self, resume: bool = False) -> dict[str, Any]:
-        """Run (or continue) the experiment to its sample budget. Returns the summary."""
+    def train(self, resume: bool = False, max_minutes: float | None = None) -> dict[str, Any]:
+        """Run (or continue) the experiment to its sample budget, or until ``max_minutes`` of training (resumed
+        time included) have passed. Returns the summary."""
         from tqdm import tqdm
 
         t = self.exp.train
@@ -237,7 +238,9 @@ class Trainer:
                 if self._stop_requested:
                     interrupted = True
                     break
-        if interrupted:
+                if max_minutes is not None and self.counters.wall_seconds >= 60.0 * max_minutes:
+                    break
+        if interrupted or self.counters.iteration % t.checkpoint_every:
             self.save()
         bar.close()
         if writer is not None:
@@ -247,6 +250,8 @@ class Trainer:
                   " (continue with --resume)")
             return {"interrupted": True, "iteration": self.counters.iteration}
         summary = self.summary()
+        if self.counters.iteration < t.iterations:
+            summary["stopped_by"] = f"time budget of {max_minutes:g} min"
         write_text_atomic(self.out / SUMMARY_FILE, json.dumps(summary, indent=2))
         return summary
 
