@@ -2,7 +2,8 @@
 
     .venv/bin/python benchmarks/env_throughput.py [--quick] [--out benchmarks/results/env_throughput.json]
 
-One env step is one 30 Hz control step (8 physics substeps at 1/240 s for every simulator here). Ours runs
+One env step is one 30 Hz control step, each simulator at its default physics: ours 4 substeps of 1/120 s, PyBullet's
+8 of 1/240 s. A row of ours at 1/240 s x 8 gives the like-for-like comparison. Ours runs
 deepmimic mode on two demo pointing clips with small random actions around the rest pose (so observations,
 imitation + pointing rewards, terminations and autoresets are all in the timing). PyBullet's env is
 ``pybullet_envs.deep_mimic``'s HumanoidDeepBulletEnv (walk clip; needs the ``bench`` extra) with the old-gym and
@@ -46,6 +47,7 @@ class Clock:
 
 
 Bench = Callable[[], tuple[int, Clock]]  # one timed run: (env steps, its clock)
+FINE = "at 1/240 s x 8, threads=1 N=64"
 
 
 def demo_actions(steps: int, num_envs: int) -> np.ndarray:
@@ -53,13 +55,14 @@ def demo_actions(steps: int, num_envs: int) -> np.ndarray:
     return np.random.default_rng(0).uniform(-0.05, 0.05, size=(steps, num_envs, 28))
 
 
-def ours(num_envs: int, nthread: int, steps: int) -> tuple[Bench, Bench]:
-    """Timed runs of the full env step, and of its batched physics call alone (same actions, no resets)."""
+def ours(num_envs: int, nthread: int, steps: int, **physics: float) -> tuple[Bench, Bench]:
+    """Timed runs of the full env step, and of its batched physics call alone (same actions, no resets).
+    ``physics`` overrides the default timestep / substeps."""
     from deixis.sim import PointingVecEnv, SimConfig
     from deixis.sim.demo_clips import pointing_clip
 
     clips = [pointing_clip("right", elevation=1.5), pointing_clip("left", elevation=1.2)]
-    env = PointingVecEnv(num_envs, clips, SimConfig(nthread=nthread))
+    env = PointingVecEnv(num_envs, clips, SimConfig(nthread=nthread, **physics))
     env.reset(seed=0)
     actions = demo_actions(steps, num_envs)
     for a in actions[:5]:
@@ -82,7 +85,7 @@ def ours(num_envs: int, nthread: int, steps: int) -> tuple[Bench, Bench]:
     return full, physics_only
 
 
-def raw_physics(substeps: int, steps: int) -> Bench:
+def raw_physics(timestep: float, substeps: int, steps: int) -> Bench:
     """A Python loop of mj_step on one MjData of our model, driven by the same kind of actions."""
     import mujoco
 
@@ -91,7 +94,7 @@ def raw_physics(substeps: int, steps: int) -> Bench:
     from deixis.sim.physics import build_model
 
     h = humanoid()
-    model = build_model(1.0 / 240.0)
+    model = build_model(timestep)
     data = mujoco.MjData(model)
     targets = ActionMap(0.1).to_targets(demo_actions(steps, 1)[:, 0])
 
@@ -183,7 +186,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="benchmarks/results/env_throughput.json", help="JSON output path")
     args = parser.parse_args(argv)
     steps, repeats = (60, 3) if args.quick else (240, 5)
-    substeps = 8
+    from deixis.sim import SimConfig
+
+    default = SimConfig()
+    timestep, substeps = default.timestep, default.substeps
+    fine = {"timestep": 1.0 / 240.0, "substeps": 8}  # PyBullet DeepMimic's physics
 
     load_before = os.getloadavg()[0]
     benches: dict[str, Bench] = {}
@@ -192,7 +199,9 @@ def main(argv: list[str] | None = None) -> int:
             full, physics_only = ours(n, nthread, max(steps * 16 // n, 15))
             benches[f"threads={nthread} N={n}"] = full
             benches[f"physics only threads={nthread} N={n}"] = physics_only
-    benches["raw"] = raw_physics(substeps, steps * 4)
+    fine_full, _ = ours(64, 1, max(steps // 4, 15), **fine)
+    benches[FINE] = fine_full
+    benches["raw"] = raw_physics(timestep, substeps, steps * 4)
     bullet_bench = pybullet(steps)
     if bullet_bench is not None:
         benches["pybullet"] = bullet_bench
@@ -207,8 +216,9 @@ def main(argv: list[str] | None = None) -> int:
     median = {name: statistics.median(v) for name, v in samples.items()}
     # Per CPU-second: robust to other jobs, meaningful for single-threaded runs only.
     per_cpu = {name: statistics.median(v) for name, v in cpu_samples.items()
-               if "threads=2" not in name}
+               if "threads=2" not in name and name != FINE}
     rows = {name: rate for name, rate in median.items() if name.startswith("threads=")}
+    fine_rate = median[FINE]
     physics_rows = {name[len("physics only "):]: rate for name, rate in median.items() if name.startswith("physics")}
     raw, bullet = median["raw"], median.get("pybullet")
 
@@ -220,27 +230,31 @@ def main(argv: list[str] | None = None) -> int:
         "pybullet_steps_per_s": bullet, "raw_physics_steps_per_s": raw,
         "ratio_vs_pybullet": None if bullet is None else best / bullet,
         "ratio_vs_pybullet_one_thread": None if bullet is None else one_thread / bullet,
+        "ours_at_pybullet_physics_steps_per_s": fine_rate,
+        "ratio_vs_pybullet_same_physics": None if bullet is None else fine_rate / bullet,
         "overhead_vs_raw": raw / one_thread,
         "ours_physics_only_steps_per_s": physics_rows,
         "steps_per_cpu_s": per_cpu,
         "ratio_vs_pybullet_per_cpu_s": None if bullet is None else per_cpu["threads=1 N=64"] / per_cpu["pybullet"],
         "overhead_vs_raw_per_cpu_s": per_cpu["raw"] / per_cpu["threads=1 N=64"],
         "env_overhead_vs_own_physics": {k: physics_rows[k] / rows[k] for k in rows},
-        "substeps": substeps, "control_hz": 30, "quick": args.quick, "repeats": repeats,
+        "timestep": timestep, "substeps": substeps, "control_hz": 30, "quick": args.quick, "repeats": repeats,
         "cpu_count": os.cpu_count(), "machine": platform.processor() or platform.machine(),
         # Other processes share the CPUs: the 1-minute load average before and after the timed runs.
         "load_average": [load_before, os.getloadavg()[0]],
     }
-    print(f"{'simulator':<34}{'env steps/s':>14}")
+    print(f"{'simulator':<40}{'env steps/s':>14}")
     for name, rate in rows.items():
-        print(f"{'deixis ' + name:<34}{rate:>14.0f}")
-    print(f"{'pybullet DeepMimic humanoid':<34}{(bullet or float('nan')):>14.0f}")
-    print(f"{'raw mj_step x8 (1 thread)':<34}{raw:>14.0f}")
+        print(f"{'deixis ' + name:<40}{rate:>14.0f}")
+    print(f"{'deixis ' + FINE:<40}{fine_rate:>14.0f}")
+    print(f"{'pybullet DeepMimic humanoid':<40}{(bullet or float('nan')):>14.0f}")
+    print(f"{f'raw mj_step x{substeps} (1 thread)':<40}{raw:>14.0f}")
     for name, rate in physics_rows.items():
-        print(f"{'batched physics alone ' + name:<34}{rate:>14.0f}")
+        print(f"{'batched physics alone ' + name:<40}{rate:>14.0f}")
     if bullet:
         print(f"ratio vs pybullet: {result['ratio_vs_pybullet']:.1f}x (best), "
-              f"{result['ratio_vs_pybullet_one_thread']:.1f}x (1 thread, N=64)")
+              f"{result['ratio_vs_pybullet_one_thread']:.1f}x (1 thread, N=64), "
+              f"{result['ratio_vs_pybullet_same_physics']:.1f}x (1 thread, N=64, both at 1/240 s x 8)")
     print(f"overhead vs raw physics (1 thread, N=64): {result['overhead_vs_raw']:.2f}x")
     if bullet:
         print(f"per CPU-second (1 thread, N=64): {result['ratio_vs_pybullet_per_cpu_s']:.1f}x pybullet, "

@@ -17,6 +17,33 @@ TARGET_RGBA = np.array([0.95, 0.15, 0.1, 1.0], dtype=np.float32)
 RAY_RGBA = np.array([1.0, 0.8, 0.1, 0.9], dtype=np.float32)
 
 
+def add_sphere(scene, pos: np.ndarray, radius: float = 0.06, rgba: np.ndarray = TARGET_RGBA) -> None:
+    """Append a sphere to an ``MjvScene`` (ignored when the scene is full)."""
+    import mujoco
+
+    if scene.ngeom >= scene.maxgeom:
+        return
+    mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE, np.array([radius, 0.0, 0.0]),
+                        np.asarray(pos, float), np.eye(3).ravel(), np.asarray(rgba, np.float32))
+    scene.ngeom += 1
+
+
+def add_pointing_ray(scene, model, data, hand: str, target: np.ndarray) -> None:
+    """Append the forearm's pointing ray (elbow -> wrist, extended as far as the target) to an ``MjvScene``."""
+    import mujoco
+
+    if scene.ngeom >= scene.maxgeom:
+        return
+    elbow = data.xpos[model.body(f"{hand}_elbow").id]
+    wrist = data.xpos[model.body(f"{hand}_wrist").id]
+    direction = (wrist - elbow) / max(np.linalg.norm(wrist - elbow), 1e-9)
+    end = wrist + direction * np.linalg.norm(np.asarray(target, float) - wrist)
+    geom = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), RAY_RGBA)
+    mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.006, np.asarray(wrist, float), np.asarray(end, float))
+    scene.ngeom += 1
+
+
 class MotionRenderer:
     """Renders humanoid poses (qpos rows) from a camera that looks at the character from the front-left."""
 
@@ -57,23 +84,6 @@ class MotionRenderer:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def _add_geom(self, kind: int, size, pos, rgba) -> None:
-        scene = self.renderer.scene
-        if scene.ngeom >= scene.maxgeom:
-            return
-        self._mj.mjv_initGeom(scene.geoms[scene.ngeom], kind, np.asarray(size, float), np.asarray(pos, float),
-                              np.eye(3).ravel(), np.asarray(rgba, np.float32))
-        scene.ngeom += 1
-
-    def _add_ray(self, start: np.ndarray, end: np.ndarray) -> None:
-        scene = self.renderer.scene
-        if scene.ngeom >= scene.maxgeom:
-            return
-        geom = scene.geoms[scene.ngeom]
-        self._mj.mjv_initGeom(geom, self._mj.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), RAY_RGBA)
-        self._mj.mjv_connector(geom, self._mj.mjtGeom.mjGEOM_CAPSULE, 0.006, np.asarray(start, float), np.asarray(end, float))
-        scene.ngeom += 1
-
     def frame_target(self, target: np.ndarray) -> None:
         """Aim the camera between the character and ``target`` and back off so that both are in view."""
         lookat, distance = self._home
@@ -98,13 +108,9 @@ class MotionRenderer:
             for i in range(first, scene.ngeom):
                 scene.geoms[i].rgba[:] = GHOST_RGBA
         if target is not None:
-            self._add_geom(mj.mjtGeom.mjGEOM_SPHERE, [0.06, 0, 0], target, TARGET_RGBA)
+            add_sphere(self.renderer.scene, target)
             if ray_hand is not None:
-                elbow = self.data.xpos[self.model.body(f"{ray_hand}_elbow").id]
-                wrist = self.data.xpos[self.model.body(f"{ray_hand}_wrist").id]
-                direction = (wrist - elbow) / max(np.linalg.norm(wrist - elbow), 1e-9)
-                reach = np.linalg.norm(np.asarray(target) - wrist)
-                self._add_ray(wrist, wrist + direction * reach)
+                add_pointing_ray(self.renderer.scene, self.model, self.data, ray_hand, target)
         return self.renderer.render().copy()
 
     def frames(self, qpos_seq: np.ndarray, **kwargs) -> list[np.ndarray]:

@@ -1,0 +1,57 @@
+"""``deixis view [POLICY]``: watch a policy point live in MuJoCo's window and pick targets from the keyboard,
+or ``deixis view --clip FILE`` to play a recording (npz, BVH, DeepMimic txt) on the humanoid in a loop."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("view", help="interactive viewer: a policy points live at targets you pick, or a clip plays",
+                       description=__doc__ + " Keys: space pause, N next held-out target, B random target, "
+                                              "H other hand, R restart.")
+    p.add_argument("policy", nargs="?", default=None,
+                   help="policy file or bundled name (default: the best bundled policy)")
+    p.add_argument("--target", nargs=3, type=float, default=None, metavar=("X", "Y", "Z"),
+                   help="first target in metres (x forward, y left, z up); N then steps through the held-out targets")
+    p.add_argument("--hand", choices=("right", "left"), default=None, help="hand for --target (default: its side)")
+    p.add_argument("--clip", default=None, help="play this motion file instead of running a policy")
+    p.add_argument("--dataset", default=None, help="dataset whose held-out targets N steps through (default: the default set)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from deixis.errors import DeixisError
+    from deixis.viewer import ClipPlayback, Goal, LiveSession, check_display, run_window
+
+    check_display()  # before loading anything: fail fast on a headless machine
+    if args.clip is not None:
+        if args.policy or args.target:
+            raise DeixisError("--clip plays a recording: give it without a policy or --target")
+        from deixis.motion import io
+        from deixis.motion.clip import MotionClip
+
+        clip = io.load(args.clip)
+        if not isinstance(clip, MotionClip):
+            raise DeixisError(f"{args.clip}: a marker take has no skeleton to show; import it into a dataset first "
+                              "(deixis data import) or convert a retargeted BVH")
+        session = ClipPlayback(clip, Path(args.clip).name)
+    else:
+        from deixis.dataset import open_dataset
+        from deixis.evaluation.protocol import heldout_episodes
+        from deixis.evaluation.single import default_hand, default_policy_name, parse_target
+        from deixis.rl.policy import load_policy
+
+        policy = load_policy(args.policy or default_policy_name())
+        goals = [Goal(ep.target, ep.hand, f"held-out {ep.label}") for ep in heldout_episodes(open_dataset(args.dataset))]
+        if args.target is not None:
+            target = parse_target(args.target)
+            goals.insert(0, Goal(target, args.hand or default_hand(target), "your target"))
+        session = LiveSession(policy, goals)
+    try:
+        run_window(session)
+    finally:
+        session.close()
+    return 0

@@ -1,0 +1,239 @@
+"""The interactive viewer: a policy points live in MuJoCo's window at targets picked from the keyboard, or a
+recorded clip plays in a loop.
+
+The window only draws. ``LiveSession`` (a policy in the simulator) and ``ClipPlayback`` (a recording) make the
+poses, one control step at a time, so both run, and are tested, without a display.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from deixis.errors import DeixisError
+from deixis.motion.clip import MotionClip
+
+KEY_HELP = "space: pause   N: next target   B: random target   H: other hand   R: restart   Esc: quit"
+# GLFW key codes, as MuJoCo's viewer passes them to key_callback.
+KEY_SPACE, KEY_B, KEY_H, KEY_N, KEY_R = 32, 66, 72, 78, 82
+#: Random targets ("B") are drawn from this box in the character's frame (m): in front, at pointing heights.
+RANDOM_TARGET_BOX = ((1.0, 2.5), (-1.5, 1.5), (0.5, 2.0))
+
+
+@dataclass
+class Goal:
+    """A target to point at, the hand to point with, and a label for the status line."""
+
+    target: np.ndarray
+    hand: str
+    label: str
+
+
+class LiveSession:
+    """One humanoid driven by ``policy`` from the rest pose toward the current goal. An episode lasts
+    ``episode_s``; it then holds ``hold_s`` and starts again. Keys (``handle_key``) change goal, hand or pause."""
+
+    def __init__(self, policy, goals: list[Goal], episode_s: float = 3.0, hold_s: float = 1.0, seed: int = 0):
+        from deixis.sim import PointingVecEnv, SimConfig
+
+        if not goals:
+            raise DeixisError("the viewer needs at least one target")
+        self.policy = policy
+        self.goals = list(goals)
+        self.goal_index = 0
+        self.goal = self.goals[0]
+        self.episode_s, self.hold_steps = float(episode_s), int(round(hold_s * 30))
+        self.rng = np.random.default_rng(seed)
+        self.env = PointingVecEnv(1, None, SimConfig(**{**policy.sim_config, "nthread": 1}), autoreset=False)
+        self.dt = self.env.control_dt
+        self.paused = False
+        self._pending: list[int] = []  # keys arrive on the window's thread; they are applied in step()
+        self.restart()
+
+    def restart(self) -> None:
+        self.obs, info = self.env.reset(seed=0, options={
+            "init": "rest", "target": self.goal.target[None], "hand": np.array([self.goal.hand], dtype=object),
+            "duration": np.array([self.episode_s])})
+        start = self.env.evaluate_rewards()
+        self.reward, self.angle = float(start["reward_pointing"][0]), float(start["pointing_angle"][0])
+        self.best_reward = self.reward
+        self.ended_for = -1  # control steps since the episode ended; -1 while it runs
+        self.fell = False
+
+    def handle_key(self, key: int) -> None:
+        self._pending.append(int(key))
+
+    def _apply(self, key: int) -> None:
+        if key == KEY_SPACE:
+            self.paused = not self.paused
+            return
+        if key == KEY_N:
+            self.goal_index = (self.goal_index + 1) % len(self.goals)
+            self.goal = self.goals[self.goal_index]
+        elif key == KEY_B:
+            low, high = np.array(RANDOM_TARGET_BOX).T
+            target = self.rng.uniform(low, high)
+            self.goal = Goal(target, "left" if target[1] > 0 else "right", "random target")
+        elif key == KEY_H:
+            self.goal = Goal(self.goal.target, "left" if self.goal.hand == "right" else "right", self.goal.label)
+        elif key != KEY_R:
+            return
+        self.restart()
+
+    def step(self) -> np.ndarray:
+        """Apply pending keys, advance one control step (unless paused) and return the pose (qpos)."""
+        while self._pending:
+            self._apply(self._pending.pop(0))
+        if self.paused:
+            return self.qpos
+        if self.ended_for >= 0:
+            self.ended_for += 1
+            if self.ended_for > self.hold_steps:
+                self.restart()
+            return self.qpos
+        self.obs, _, terminated, truncated, info = self.env.step(self.policy.act(self.obs, deterministic=True))
+        self.reward, self.angle = float(info["reward_pointing"][0]), float(info["pointing_angle"][0])
+        self.best_reward = max(self.best_reward, self.reward)
+        if terminated[0] or truncated[0]:
+            self.fell = bool(terminated[0])
+            self.ended_for = 0
+        return self.qpos
+
+    @property
+    def qpos(self) -> np.ndarray:
+        return np.array(self.env.physics.qpos[0])
+
+    @property
+    def target(self) -> np.ndarray:
+        return self.goal.target
+
+    @property
+    def hand(self) -> str:
+        return self.goal.hand
+
+    def status(self) -> str:
+        x, y, z = self.goal.target
+        state = "paused" if self.paused else "fell" if self.fell else "holding" if self.ended_for >= 0 else "pointing"
+        return (f"{self.policy.name}: {self.goal.label}, {self.goal.hand} hand, target ({x:.2f}, {y:.2f}, {z:.2f}) m\n"
+                f"{state}: reward {self.reward:.3f} (best {self.best_reward:.3f}), "
+                f"forearm-target angle {np.degrees(self.angle):.1f} deg")
+
+    def close(self) -> None:
+        self.env.close()
+
+
+class ClipPlayback:
+    """A recorded clip played in a loop at the control rate; the target of the movement under way is shown."""
+
+    def __init__(self, clip: MotionClip, name: str = "clip", rate_hz: float = 30.0):
+        from deixis.body import humanoid
+
+        if clip.n_frames < 2:
+            raise DeixisError(f"{name}: a clip needs at least 2 frames to play, it has {clip.n_frames}")
+        self.clip, self.name, self.dt = clip, name, 1.0 / rate_hz
+        self.humanoid = humanoid()
+        self.time = 0.0
+        self.paused = False
+        self._pending: list[int] = []
+
+    def handle_key(self, key: int) -> None:
+        self._pending.append(int(key))
+
+    def step(self) -> np.ndarray:
+        while self._pending:
+            key = self._pending.pop(0)
+            if key == KEY_SPACE:
+                self.paused = not self.paused
+            elif key == KEY_R:
+                self.time = 0.0
+        if not self.paused:
+            self.time += self.dt
+            if self.time > self.clip.duration:
+                self.time = 0.0
+        return self.qpos
+
+    @property
+    def qpos(self) -> np.ndarray:
+        root_pos, root_quat, joints = self.clip.sample(np.array([self.time]))
+        return self.humanoid.qpos(root_pos[0], root_quat[0], joints[0])
+
+    def _movement(self):
+        for movement in self.clip.movements:
+            if movement.start <= self.time <= movement.end:
+                return movement
+        return None
+
+    @property
+    def target(self) -> np.ndarray | None:
+        movement = self._movement()
+        if movement is None or movement.target_id is None:
+            return None
+        target = self.clip.target(movement.target_id)
+        return None if target is None else target.position
+
+    @property
+    def hand(self) -> str | None:
+        movement = self._movement()
+        return None if movement is None else movement.hand
+
+    def status(self) -> str:
+        movement = self._movement()
+        doing = "rest" if movement is None else f"{movement.hand}-hand movement"
+        return f"{self.name}: t = {self.time:.2f} / {self.clip.duration:.2f} s, {doing}"
+
+    def close(self) -> None:
+        pass
+
+
+def check_display() -> None:
+    """MuJoCo's window needs a display; say how to get pictures without one."""
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise DeixisError("deixis view opens a window and this machine has no display (DISPLAY is unset); "
+                          "use `deixis render` for a video, or run the viewer on a desktop")
+
+
+def run_window(session: LiveSession | ClipPlayback, realtime: bool = True) -> None:
+    """Show ``session`` in MuJoCo's passive viewer until the window is closed."""
+    import mujoco
+    import mujoco.viewer
+
+    from deixis.body import humanoid
+    from deixis.render import add_pointing_ray, add_sphere
+
+    check_display()
+    model = humanoid().model
+    data = mujoco.MjData(model)
+    data.qpos[:] = session.qpos
+    mujoco.mj_forward(model, data)
+    try:
+        handle = mujoco.viewer.launch_passive(model, data, key_callback=session.handle_key)
+    except Exception as err:  # no GLFW window (or, on macOS, not started with mjpython)
+        hint = " (on macOS, start it with mjpython)" if sys.platform == "darwin" else ""
+        raise DeixisError(f"could not open MuJoCo's viewer window{hint}: {err}") from err
+    print(KEY_HELP)
+    with handle:
+        handle.cam.lookat[:] = (0.6, 0.0, 1.0)
+        handle.cam.distance, handle.cam.azimuth, handle.cam.elevation = 4.0, 200.0, -12.0
+        period = session.dt
+        next_time = time.perf_counter()
+        while handle.is_running():
+            qpos = session.step()
+            with handle.lock():
+                data.qpos[:] = qpos
+                data.qvel[:] = 0.0
+                mujoco.mj_forward(model, data)
+                scene = handle.user_scn
+                scene.ngeom = 0
+                if session.target is not None:
+                    add_sphere(scene, session.target)
+                    if session.hand is not None:
+                        add_pointing_ray(scene, model, data, session.hand, session.target)
+                handle.set_texts((None, None, session.status(), KEY_HELP))
+            handle.sync()
+            if realtime:
+                next_time += period
+                time.sleep(max(0.0, next_time - time.perf_counter()))

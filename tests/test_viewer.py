@@ -1,0 +1,140 @@
+"""The interactive viewer: the live session and clip playback that feed the window, the window loop (with a
+stand-in for MuJoCo's window, which needs a display), and the clear error on a headless machine."""
+
+import contextlib
+
+import mujoco
+import numpy as np
+import pytest
+
+from deixis.body import humanoid
+from deixis.cli import main
+from deixis.rl.policy import load_policy
+from deixis.sim.demo_clips import pointing_clip
+from deixis import viewer
+from deixis.viewer import KEY_B, KEY_H, KEY_N, KEY_R, KEY_SPACE, ClipPlayback, Goal, LiveSession
+
+
+@pytest.fixture(scope="module")
+def session():
+    goals = [Goal(np.array([2.0, -0.5, 1.4]), "right", "first"), Goal(np.array([1.8, 0.8, 1.2]), "left", "second")]
+    s = LiveSession(load_policy("dm32"), goals, episode_s=1.0, hold_s=0.2)
+    yield s
+    s.close()
+
+
+def rest_qpos():
+    h = humanoid()
+    return h.qpos(*h.standing_root(), h.rest_pose())
+
+
+def test_live_session_runs_the_policy_and_restarts_after_the_hold(session):
+    session.handle_key(KEY_R)
+    start = session.step()  # applies the restart, then one control step
+    assert session.ended_for == -1
+    for _ in range(29):
+        qpos = session.step()
+    assert session.ended_for >= 0 and not session.fell  # 1 s episode at 30 Hz: over, holding
+    assert np.abs(qpos[7:] - start[7:]).max() > 0.05  # the policy moved the body
+    assert "holding" in session.status() and "(2.00, -0.50, 1.40) m" in session.status()
+    for _ in range(7):  # 0.2 s hold = 6 steps, then a fresh episode from rest
+        session.step()
+    assert session.ended_for == -1
+    np.testing.assert_allclose(session.qpos[7:], rest_qpos()[7:], atol=0.05)
+
+
+def test_keys_change_goal_hand_and_pause(session):
+    session.handle_key(KEY_N)
+    session.step()
+    assert session.goal.label == "second" and session.hand == "left"
+    session.handle_key(KEY_H)
+    session.step()
+    assert session.hand == "right" and np.allclose(session.target, [1.8, 0.8, 1.2])
+    session.handle_key(KEY_SPACE)
+    frozen = session.step()
+    assert session.paused and np.array_equal(session.step(), frozen)
+    session.handle_key(KEY_SPACE)
+    assert not np.array_equal(session.step(), frozen)
+    session.handle_key(KEY_B)
+    session.step()
+    (x0, x1), (y0, y1), (z0, z1) = viewer.RANDOM_TARGET_BOX
+    x, y, z = session.target
+    assert x0 <= x <= x1 and y0 <= y <= y1 and z0 <= z <= z1
+    assert session.hand == ("left" if y > 0 else "right") and session.goal.label == "random target"
+    session.handle_key(KEY_N)  # back to the list, after "second"
+    session.step()
+    assert session.goal.label == "first"
+
+
+def test_clip_playback_follows_the_clip_and_shows_the_target_while_moving():
+    clip = pointing_clip("right", elevation=1.5)
+    play = ClipPlayback(clip, "demo")
+    movement = clip.movements[0]
+    poses, targets = [], []
+    steps = int(np.ceil(clip.duration / play.dt)) + 3
+    for _ in range(steps):
+        poses.append(play.step())
+        targets.append(play.target)
+    root, quat, joints = clip.sample(np.array([play.dt]))
+    np.testing.assert_allclose(poses[0], np.concatenate([root[0], quat[0], joints[0]]))
+    moving = [(k + 1) * play.dt for k in range(steps) if targets[k] is not None]
+    assert min(moving) >= movement.start - 1e-9 and max(moving) <= movement.end + 1e-9
+    np.testing.assert_allclose(next(t for t in targets if t is not None), clip.targets[0].position)
+    assert play.time < 4 * play.dt  # it looped back to the start
+
+
+class FakeWindow:
+    """What run_window uses of MuJoCo's passive viewer handle; closes itself after a few frames."""
+
+    def __init__(self, model, frames=3):
+        self.user_scn = mujoco.MjvScene(model, maxgeom=10)
+        self.cam = mujoco.MjvCamera()
+        self.frames, self.synced, self.texts = frames, 0, None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def is_running(self):
+        return self.synced < self.frames
+
+    def lock(self):
+        return contextlib.nullcontext()
+
+    def set_texts(self, texts):
+        self.texts = texts
+
+    def sync(self):
+        self.synced += 1
+
+
+def test_window_loop_draws_target_and_pointing_ray(session, monkeypatch):
+    import mujoco.viewer
+
+    monkeypatch.setenv("DISPLAY", ":0")
+    windows = []
+
+    def launch_passive(model, data, key_callback=None):
+        assert key_callback == session.handle_key
+        windows.append(FakeWindow(model))
+        return windows[0]
+
+    monkeypatch.setattr(mujoco.viewer, "launch_passive", launch_passive)
+    viewer.run_window(session, realtime=False)
+    window = windows[0]
+    assert window.synced == 3
+    assert window.user_scn.ngeom == 2  # target sphere and forearm ray
+    assert window.user_scn.geoms[0].type == mujoco.mjtGeom.mjGEOM_SPHERE
+    np.testing.assert_allclose(window.user_scn.geoms[0].pos, session.target, atol=1e-6)
+    assert session.policy.name in window.texts[2] and "N: next target" in window.texts[3]
+
+
+def test_view_without_a_display_says_what_to_do(monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(viewer.sys, "platform", "linux")
+    assert main(["view", "dm32"]) == 2
+    err = capsys.readouterr().err
+    assert "no display" in err and "deixis render" in err and "Traceback" not in err
