@@ -72,3 +72,19 @@ def test_observation_is_invariant_to_heading_and_position():
     assert np.allclose(obs[0], obs[1], atol=1e-5)
     feats = env.current_amp_features()
     assert np.allclose(feats[0], feats[1], atol=1e-9)
+
+
+def test_default_physics_survives_wild_random_actions():
+    # 1/120 s x 4 is the default because it never blew up under random actions; 1/60 s x 2 does, often.
+    clips = [pointing_clip("right", elevation=1.5), pointing_clip("left", elevation=1.2)]
+    rng = np.random.default_rng(0)
+    failures = {}
+    for name, physics in {"default": {}, "too coarse": {"timestep": 1 / 60, "substeps": 2}}.items():
+        env = PointingVecEnv(32, clips, SimConfig(**physics))
+        env.reset(seed=0)
+        for _ in range(150):
+            env.step(rng.normal(0.0, 1.0, (32, 28)))
+        failures[name] = env.physics_failures
+        env.close()
+    assert failures["default"] == 0
+    assert failures["too coarse"] > 0  # the check can see a blow-up
