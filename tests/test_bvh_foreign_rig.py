@@ -528,3 +528,35 @@ def test_hips_under_a_static_reference_root(tmp_path):
     assert clip.meta["joint_map_keypoints"]["pelvis"] == "Hips"
     assert clip.meta["retarget_error_m"] < 0.01
     np.testing.assert_allclose(clip.root_pos, root_pos, atol=1e-4)
+
+
+def test_convert_and_import_take_the_bvh_flags(tmp_path, capsys):
+    import json
+
+    from deixis.cli import main
+    from deixis.motion import io
+
+    path = tmp_path / "take.bvh"
+    foreign_bvh(path, known_motion(n=20), unit=100.0)  # centimetres
+    assert main(["convert", str(path), str(tmp_path / "a.npz"), "--joint-map", "cmu", "--unit", "cm", "--up", "y"]) == 0
+    given = io.load(tmp_path / "a.npz")
+    assert given.meta["unit"] == "cm" and given.meta["retarget_error_m"] < 0.03
+    # Twice the metres per unit: the source body is twice as large, so it is scaled by half as much.
+    assert main(["convert", str(path), str(tmp_path / "b.npz"), "--unit", "0.02"]) == 0
+    doubled = io.load(tmp_path / "b.npz")
+    assert doubled.meta["body_scale"] == pytest.approx(given.meta["body_scale"] / 2, rel=1e-6)
+    capsys.readouterr()
+    assert main(["convert", str(tmp_path / "a.npz"), str(tmp_path / "c.bvh"), "--unit", "cm"]) == 2
+    assert "--unit apply to BVH files only" in capsys.readouterr().err
+    assert not (tmp_path / "c.bvh").exists()
+    assert main(["convert", str(path), str(tmp_path / "d.npz"), "--up", "w"]) == 2
+    assert "up axis must be x, y or z" in capsys.readouterr().err
+    # data import passes them to the BVH takes of the folder.
+    (tmp_path / "src").mkdir()
+    path.rename(tmp_path / "src" / "take.bvh")
+    (tmp_path / "src" / "targets.csv").write_text("take,target_id,x,y,z\ntake,t1,2.0,-0.5,1.4\n")
+    assert main(["data", "import", str(tmp_path / "src"), "--out", str(tmp_path / "ds"), "--unit", "0.02"]) == 0
+    index = json.loads((tmp_path / "ds" / "dataset.json").read_text())
+    assert index["takes"][0]["name"] == "take"
+    imported = io.load(tmp_path / "ds" / "takes" / "take.npz")
+    assert imported.meta["body_scale"] == pytest.approx(doubled.meta["body_scale"], rel=1e-6)

@@ -1,1 +1,24 @@
 """Subcommands of the ``deixis`` CLI, one module each (discovered by ``deixis.cli``)."""
+
+from argparse import ArgumentParser, Namespace  # noqa: E402
+
+
+def add_bvh_options(parser: ArgumentParser) -> None:
+    """The flags that steer how a BVH file is read and retargeted (ignored by no other format: they are refused)."""
+    group = parser.add_argument_group("BVH input")
+    group.add_argument("--joint-map", default=None, metavar="MAP",
+                       help="BVH joint names: cmu, mixamo, anatomical, deixis, or a YAML file (default: detected)")
+    group.add_argument("--unit", default=None, help="BVH length unit: m, cm, mm, inch, or metres per unit (default: detected)")
+    group.add_argument("--up", default=None, help="BVH up axis: x, y, z, optionally signed (default: detected)")
+
+
+def bvh_options(args: Namespace) -> dict:
+    """The BVH flags that were given, as keyword arguments of ``deixis.motion.io.load``."""
+    unit = args.unit
+    if unit is not None:
+        try:
+            unit = float(unit)
+        except ValueError:
+            pass
+    options = {"joint_map": args.joint_map, "unit": unit, "up": args.up}
+    return {k: v for k, v in options.items() if v is not None}

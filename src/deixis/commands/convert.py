@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import argparse
 
+from deixis.commands import add_bvh_options, bvh_options
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("convert", help="convert a motion file to another format (chosen by extension)")
     p.add_argument("input", help="file to read (.npz, .bvh, .txt/.json DeepMimic, .c3d)")
     p.add_argument("output", help="file to write; its extension picks the format")
     p.add_argument("--fps", type=float, default=None, help="resample a motion clip to this rate first")
+    add_bvh_options(p)
     p.set_defaults(func=run)
 
 
@@ -32,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     format_of(args.output)  # reject an unknown output extension before reading anything
     if Path(args.input).resolve() == Path(args.output).resolve():
         raise DeixisError(f"{args.output}: output is the input file; choose another name")
-    obj = load(args.input)
+    obj = load(args.input, **bvh_options(args))
     if args.fps is not None:
         if isinstance(obj, MarkerTake):
             raise DeixisError("--fps resamples motion clips only, not marker takes")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from deixis.commands import add_bvh_options, bvh_options
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("data", help="make, import, export and describe pointing datasets")
@@ -21,6 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     i.add_argument("--task", default="single", choices=("single", "selection", "point_and_place"),
                    help="task of the imported takes (default single)")
     i.add_argument("--force", action="store_true", help="replace an existing dataset folder")
+    add_bvh_options(i)
     i.set_defaults(func=run_import)
 
     e = dsub.add_parser("export", help="write every take of a dataset as BVH (for Blender)")
@@ -52,7 +55,7 @@ def run_synth(args: argparse.Namespace) -> int:
 def run_import(args: argparse.Namespace) -> int:
     from deixis.dataset.importer import import_folder
 
-    ds = import_folder(args.src, args.out, task=args.task, force=args.force)
+    ds = import_folder(args.src, args.out, task=args.task, force=args.force, bvh_options=bvh_options(args))
     print(f"wrote {ds}; movements are not segmented yet")
     return 0
 

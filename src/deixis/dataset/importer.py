@@ -83,8 +83,9 @@ def read_transcript(path: Path) -> dict[str, list[SpeechEvent]]:
 
 
 def import_folder(src: str | Path, out: str | Path, task: str = "single", force: bool = False,
-                  progress: bool = True) -> Dataset:
-    """Import every take in ``src`` with its targets and speech into a new dataset at ``out``."""
+                  progress: bool = True, bvh_options: dict | None = None) -> Dataset:
+    """Import every take in ``src`` with its targets and speech into a new dataset at ``out``. ``bvh_options``
+    (joint_map, unit, up) steer how the BVH takes are read."""
     from tqdm import tqdm
 
     from deixis.motion.c3d import MarkerTake
@@ -120,7 +121,8 @@ def import_folder(src: str | Path, out: str | Path, task: str = "single", force:
     with staged_folder(out, force=force) as tmp:
         ds = Dataset.create(tmp, name=Path(out).name, synthetic=False, description=f"imported from {src}")
         for path in tqdm(takes, desc="import", unit="take", disable=not progress):
-            obj = load(path)
+            options = bvh_options if bvh_options and path.suffix.lower() == ".bvh" else {}
+            obj = load(path, **options)
             if isinstance(obj, MarkerTake):
                 ds.add_markers(path.stem, obj, targets.get(path.stem, []), sorted(speech.get(path.stem, []), key=lambda s: s.start))
                 continue

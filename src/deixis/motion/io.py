@@ -7,7 +7,7 @@ import importlib
 import zipfile
 import zlib
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 from deixis.errors import DeixisError, FormatError
 from deixis.fileio import atomic_path
@@ -57,17 +57,21 @@ def _reader(ext: str) -> Callable[[Path], MotionClip | MarkerTake]:
     return read_c3d
 
 
-def load(path: str | Path) -> MotionClip | MarkerTake:
-    """Read any supported file; every way a file can be unreadable becomes a FormatError naming it."""
+def load(path: str | Path, **bvh_options: Any) -> MotionClip | MarkerTake:
+    """Read any supported file; every way a file can be unreadable becomes a FormatError naming it.
+    ``bvh_options`` (joint_map, unit, up, fps) go to ``read_bvh``; other formats refuse them."""
     path = Path(path)
     name = format_of(path)
+    if bvh_options and path.suffix.lower() != ".bvh":
+        raise DeixisError(f"{path}: {', '.join('--' + k.replace('_', '-') for k in bvh_options)} apply to BVH files "
+                          f"only, and this is {name}")
     if not path.exists():
         raise FormatError(path, "no such file")
     if not path.is_file():
         raise FormatError(path, "not a regular file")
     reader = _reader(path.suffix.lower())
     try:
-        return reader(path)
+        return reader(path, **bvh_options)
     except DeixisError:
         raise
     # Readers check what they can name; this net turns anything else a damaged file provokes into one line.
