@@ -2,6 +2,7 @@
 as the policy learns to produce reference-like samples."""
 
 import numpy as np
+import pytest
 import torch
 
 from deixis.rl.amp import AMP, AMPConfig, ReplayBuffer, style_reward
@@ -85,3 +86,28 @@ def test_amp_toy_problem_discriminator_separates_and_style_reward_rises():
     actions, *_ = ppo.act(env.obs(), deterministic=True)
     assert np.linalg.norm(actions.numpy().mean(0) - REFERENCE_MEAN) < 0.25
     assert np.mean(mean_style[-5:]) > np.mean(mean_style[:3]) + 0.2, mean_style
+
+
+class ConstantReference:
+    """A reference whose features never vary, like a synthetic pelvis that stays put."""
+
+    def sample(self, n, rng):
+        return np.zeros((n, 4), dtype=np.float32)
+
+
+@pytest.mark.parametrize("noise, separable", [(0.0, True), (0.05, False)])
+def test_instance_noise_hides_offsets_below_its_size(noise, separable):
+    # The policy sits 5 mm off a constant reference: a near-perfect imitator. Without noise the discriminator
+    # tells them apart perfectly (style reward ~0); with 5 cm of noise it cannot, and the style reward stays high.
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    amp = AMP(4, AMPConfig(hidden=[64, 32], learning_rate=1e-3, batch_size=256, steps_per_iteration=10,
+                           replay_size=4096, input_noise=noise), feature_scale=np.ones(4))
+    policy = np.full((512, 4), 0.005, dtype=np.float32)
+    for _ in range(30):
+        stats = amp.update(policy + rng.normal(0, 1e-4, policy.shape).astype(np.float32), ConstantReference(), rng)
+    style = amp.style_reward(policy).mean()
+    if separable:
+        assert stats["disc_accuracy"] > 0.95 and style < 0.2
+    else:
+        assert stats["disc_accuracy"] < 0.75 and style > 0.5

@@ -37,6 +37,9 @@ amp:
   steps_per_iteration: 8
   replay_size: 100_000
   replay_fraction: 0.5
+  # Instance noise of 2 cm / 0.02 rad (0.2 per s on velocities): without it D told plain PD tracking of the
+  # references from them with 99.5% accuracy, by sub-centimetre offsets, and the style reward fell to 0.05.
+  input_noise: 0.02
 train:
   num_envs: 64
   steps_per_iteration: 64

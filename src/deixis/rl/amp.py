@@ -5,6 +5,11 @@ Each iteration: the policy's discriminator samples (``amp_frames`` consecutive f
 into a replay buffer; the discriminator takes a few steps on the least-squares GAN loss (reference -> +1,
 policy -> -1) plus a gradient penalty on the normalised reference inputs; the trainer adds the style reward
 ``max(0, 1 - 0.25 (D - 1)^2)`` to the policy's task reward with the experiment's weights (w_I, w_G).
+
+Instance noise (``input_noise``): both sides' training samples get Gaussian noise of that size in each
+feature's physical unit (``feature_scale``). Without it the discriminator separated even plain PD tracking of
+the references (a near-perfect imitator) from them by sub-centimetre offsets, e.g. of a synthetic pelvis that
+never moves, so the style reward was near 0 for any motion and gave the policy no direction.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ class AMPConfig:
     replay_fraction: float = 0.5        # share of policy samples drawn from the replay buffer
     obs_clip: float = 5.0
     normalizer_max_samples: float = 2e6
+    input_noise: float = 0.0            # instance noise sd, in units of each feature's physical scale
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -77,8 +83,12 @@ class ReplayBuffer:
 class AMP:
     """Discriminator, its input normaliser, optimiser and replay buffer."""
 
-    def __init__(self, feature_size: int, config: AMPConfig):
+    def __init__(self, feature_size: int, config: AMPConfig, feature_scale: np.ndarray | None = None):
         self.config = c = config
+        scale = np.ones(feature_size) if feature_scale is None else np.asarray(feature_scale, float)
+        if scale.shape != (feature_size,):
+            raise ValueError(f"feature_scale has shape {scale.shape}, expected ({feature_size},)")
+        self.noise_sd = (c.input_noise * scale).astype(np.float32)
         self.discriminator = mlp(feature_size, c.hidden, 1, c.activation)
         self.normalizer = RunningNormalizer(feature_size, clip=c.obs_clip)
         self.optimizer = torch.optim.Adam(self.discriminator.parameters(), lr=c.learning_rate)
@@ -106,9 +116,10 @@ class AMP:
         n_replay = int(round(c.batch_size * c.replay_fraction))
         for _ in range(c.steps_per_iteration):
             # A batch: reference samples, and policy samples half fresh, half from the replay buffer.
-            ref = torch.as_tensor(self.normalizer.normalize(reference.sample(c.batch_size, rng)))
+            ref = self._noisy(reference.sample(c.batch_size, rng), rng)
             fresh = policy_features[rng.integers(len(policy_features), size=c.batch_size - n_replay)]
-            pol = np.concatenate([fresh, self.replay.sample(n_replay, rng)])
+            pol = self._noisy(np.concatenate([fresh, self.replay.sample(n_replay, rng)]), rng)
+            ref = torch.as_tensor(self.normalizer.normalize(ref))
             pol = torch.as_tensor(self.normalizer.normalize(pol))
             ref.requires_grad_(True)
 
@@ -132,6 +143,11 @@ class AMP:
                 stats["disc_policy"].append(d_pol.mean().item())
                 stats["disc_accuracy"].append(0.5 * ((d_ref > 0).float().mean() + (d_pol < 0).float().mean()).item())
         return {k: float(np.mean(v)) for k, v in stats.items()}
+
+    def _noisy(self, features: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        if not self.config.input_noise:
+            return features
+        return (features + rng.standard_normal(features.shape) * self.noise_sd).astype(np.float32)
 
     def state_dict(self) -> dict:
         return {"discriminator": self.discriminator.state_dict(), "optimizer": self.optimizer.state_dict(),

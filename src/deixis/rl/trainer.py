@@ -129,7 +129,7 @@ class Trainer:
         self.amp = self.reference = None
         if experiment.uses_amp:
             self.reference = AMPReferenceSampler(self.clips, self.env.control_dt, experiment.sim.amp_frames)
-            self.amp = AMP(self.reference.dim, experiment.amp)
+            self.amp = AMP(self.reference.dim, experiment.amp, self.reference.feature_scale)
         self.counters = Counters()
         self._stop_requested = False
         self._test_clips: list[MotionClip] | None = None

@@ -17,6 +17,9 @@ from deixis.sim.observations import tan_norm, to_frame
 
 KEY_BODY_INDICES = np.array([humanoid().body(name) for name in KEY_BODIES])
 AMP_FEATURE_DIM = 1 + 6 + N_JOINTS + 3 * len(KEY_BODIES) + 6 + N_JOINTS
+#: Physical scale of each feature, for the discriminator's instance noise: 1 for heights, positions (m) and
+#: angles (rad); 10 for velocities, i.e. the change of a pose feature of 1 over a tenth of a second.
+AMP_FEATURE_SCALE = np.concatenate([np.ones(1 + 6 + N_JOINTS + 3 * len(KEY_BODIES)), np.full(6 + N_JOINTS, 10.0)])
 
 
 def amp_features(root_pos: np.ndarray, root_quat: np.ndarray, joints: np.ndarray, root_linvel: np.ndarray,
@@ -58,6 +61,11 @@ class AMPReferenceSampler:
     @property
     def dim(self) -> int:
         return self.amp_frames * AMP_FEATURE_DIM
+
+    @property
+    def feature_scale(self) -> np.ndarray:
+        """(dim,) physical scale of each feature of a sample (``AMP_FEATURE_SCALE`` per frame)."""
+        return np.tile(AMP_FEATURE_SCALE, self.amp_frames)
 
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         which = rng.integers(len(self.features), size=n)
