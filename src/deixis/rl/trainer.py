@@ -227,7 +227,9 @@ class Trainer:
                 if t.eval_every and self.counters.iteration % t.eval_every == 0:
                     evaluation = self.evaluate()
                     self.counters.evaluations.append({"iteration": self.counters.iteration,
-                                                      "samples": self.counters.samples, **evaluation})
+                                                      "samples": self.counters.samples,
+                                                      "wall_seconds": round(self.counters.wall_seconds, 1),
+                                                      **evaluation})
                     log.update({f"eval_{k.removeprefix('eval_')}": v if not isinstance(v, list) else v[0]
                                 for k, v in evaluation.items() if not k.endswith("episodes")})
                 self._log(writer, log)
