@@ -22,9 +22,9 @@ def test_bundled_experiments_match_the_paper():
     for name in ("dm4", "dm16", "dm32", "dm16-wr"):
         ppo = load_experiment(name).ppo
         assert ppo.learning_rate == 1e-4 and ppo.init_std == 0.2 and not ppo.learn_std and ppo.desired_kl is None
-    # Every experiment runs on the default physics: 1/120 s steps, 4 per 30 Hz control step.
+    # Every experiment runs on the default physics: 1/240 s steps, 8 per 30 Hz control step.
     assert all(load_experiment(n).sim.control_dt == pytest.approx(1 / 30) for n in experiment_names())
-    assert dm32.sim.timestep == pytest.approx(1 / 120) and dm32.sim.substeps == 4
+    assert dm32.sim.timestep == pytest.approx(1 / 240) and dm32.sim.substeps == 8
     assert dm32.train.num_envs == 64 and dm32.train.total_samples == 3_000_000
 
 

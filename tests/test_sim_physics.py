@@ -75,16 +75,17 @@ def test_observation_is_invariant_to_heading_and_position():
 
 
 def test_default_physics_survives_wild_random_actions():
-    # 1/120 s x 4 is the default because it never blew up under random actions; 1/60 s x 2 does, often.
+    # Neither the default 1/240 s x 8 nor 1/120 s x 4 blew up under random actions; 1/60 s x 2 does, often.
     clips = [pointing_clip("right", elevation=1.5), pointing_clip("left", elevation=1.2)]
     rng = np.random.default_rng(0)
     failures = {}
-    for name, physics in {"default": {}, "too coarse": {"timestep": 1 / 60, "substeps": 2}}.items():
+    for name, physics in {"default": {}, "coarse": {"timestep": 1 / 120, "substeps": 4},
+                          "too coarse": {"timestep": 1 / 60, "substeps": 2}}.items():
         env = PointingVecEnv(32, clips, SimConfig(**physics))
         env.reset(seed=0)
         for _ in range(150):
             env.step(rng.normal(0.0, 1.0, (32, 28)))
         failures[name] = env.physics_failures
         env.close()
-    assert failures["default"] == 0
+    assert failures["default"] == 0 and failures["coarse"] == 0
     assert failures["too coarse"] > 0  # the check can see a blow-up

@@ -5,7 +5,7 @@
        knee: +y, positive flexes the shin backwards.  elbow: -y, positive flexes the forearm forwards. -->
 <mujoco model="deixis_humanoid">
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="0.008333333333333333" integrator="implicitfast"/>
+  <option timestep="0.004166666666666667" integrator="implicitfast"/>
   <size memory="4M"/>
   <visual>
     <global offwidth="1280" offheight="720"/>

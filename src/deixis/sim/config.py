@@ -1,9 +1,8 @@
 """SimConfig: every number the pointing environment uses, in one dataclass (built from YAML-like dicts).
 
-Defaults follow DESIGN.md (30 Hz control, DeepMimic's imitation weights and
-scales, the paper's pointing reward on the forearm rule, and w_I / w_G = 0.7 / 0.3), except the physics step:
-1/120 s with 4 substeps (MimicKit's lower end) rather than 1/240 s x 8. It tracks every clip as well and never blew up
-under random actions, and halves the physics cost (README, "Departures from DESIGN"); 1/60 s blows up.
+Defaults follow DESIGN.md: 30 Hz control, 1/240 s physics with 8 substeps, DeepMimic's imitation weights and
+scales, the paper's pointing reward on the forearm rule, and w_I / w_G = 0.7 / 0.3. (1/120 s x 4 is stable and
+twice as fast, but DM-32 did not learn to balance on it: README, "Simulation".)
 """
 
 from __future__ import annotations
@@ -29,8 +28,8 @@ class SimConfig:
 
     mode: str = "deepmimic"
     # ----- physics --------------------------------------------------------------------------------
-    timestep: float = 1.0 / 120.0
-    substeps: int = 4  # control period = timestep * substeps (1/30 s by default)
+    timestep: float = 1.0 / 240.0
+    substeps: int = 8  # control period = timestep * substeps (1/30 s by default)
     nthread: int = 1  # threads of MuJoCo's batch pool (0 = all CPUs)
     # ----- actions: target = clip(rest + a * half_width, lo - m, hi + m), m = action_widen * (hi - lo) ------
     action_widen: float = 0.1
