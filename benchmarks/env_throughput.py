@@ -2,8 +2,8 @@
 
     .venv/bin/python benchmarks/env_throughput.py [--quick] [--out benchmarks/results/env_throughput.json]
 
-One env step is one 30 Hz control step, each simulator at its default physics: ours 4 substeps of 1/120 s, PyBullet's
-8 of 1/240 s. A row of ours at 1/240 s x 8 gives the like-for-like comparison. Ours runs
+One env step is one 30 Hz control step, 8 physics substeps of 1/240 s for every simulator (both defaults). One more
+row runs ours at 1/120 s x 4: stable and about twice as fast, but DM-32 did not learn to balance on it. Ours runs
 deepmimic mode on two demo pointing clips with small random actions around the rest pose (so observations,
 imitation + pointing rewards, terminations and autoresets are all in the timing). PyBullet's env is
 ``pybullet_envs.deep_mimic``'s HumanoidDeepBulletEnv (walk clip; needs the ``bench`` extra) with the old-gym and
@@ -47,7 +47,7 @@ class Clock:
 
 
 Bench = Callable[[], tuple[int, Clock]]  # one timed run: (env steps, its clock)
-FINE = "at 1/240 s x 8, threads=1 N=64"
+COARSE = "at 1/120 s x 4, threads=1 N=64"
 
 
 def demo_actions(steps: int, num_envs: int) -> np.ndarray:
@@ -190,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
 
     default = SimConfig()
     timestep, substeps = default.timestep, default.substeps
-    fine = {"timestep": 1.0 / 240.0, "substeps": 8}  # PyBullet DeepMimic's physics
+    coarse = {"timestep": 1.0 / 120.0, "substeps": 4}
 
     load_before = os.getloadavg()[0]
     benches: dict[str, Bench] = {}
@@ -199,8 +199,8 @@ def main(argv: list[str] | None = None) -> int:
             full, physics_only = ours(n, nthread, max(steps * 16 // n, 15))
             benches[f"threads={nthread} N={n}"] = full
             benches[f"physics only threads={nthread} N={n}"] = physics_only
-    fine_full, _ = ours(64, 1, max(steps // 4, 15), **fine)
-    benches[FINE] = fine_full
+    coarse_full, _ = ours(64, 1, max(steps // 4, 15), **coarse)
+    benches[COARSE] = coarse_full
     benches["raw"] = raw_physics(timestep, substeps, steps * 4)
     bullet_bench = pybullet(steps)
     if bullet_bench is not None:
@@ -216,9 +216,9 @@ def main(argv: list[str] | None = None) -> int:
     median = {name: statistics.median(v) for name, v in samples.items()}
     # Per CPU-second: robust to other jobs, meaningful for single-threaded runs only.
     per_cpu = {name: statistics.median(v) for name, v in cpu_samples.items()
-               if "threads=2" not in name and name != FINE}
+               if "threads=2" not in name and name != COARSE}
     rows = {name: rate for name, rate in median.items() if name.startswith("threads=")}
-    fine_rate = median[FINE]
+    coarse_rate = median[COARSE]
     physics_rows = {name[len("physics only "):]: rate for name, rate in median.items() if name.startswith("physics")}
     raw, bullet = median["raw"], median.get("pybullet")
 
@@ -230,8 +230,8 @@ def main(argv: list[str] | None = None) -> int:
         "pybullet_steps_per_s": bullet, "raw_physics_steps_per_s": raw,
         "ratio_vs_pybullet": None if bullet is None else best / bullet,
         "ratio_vs_pybullet_one_thread": None if bullet is None else one_thread / bullet,
-        "ours_at_pybullet_physics_steps_per_s": fine_rate,
-        "ratio_vs_pybullet_same_physics": None if bullet is None else fine_rate / bullet,
+        "ours_at_1_120_s_steps_per_s": coarse_rate,
+        "ratio_vs_pybullet_at_1_120_s": None if bullet is None else coarse_rate / bullet,
         "overhead_vs_raw": raw / one_thread,
         "ours_physics_only_steps_per_s": physics_rows,
         "steps_per_cpu_s": per_cpu,
@@ -246,7 +246,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'simulator':<40}{'env steps/s':>14}")
     for name, rate in rows.items():
         print(f"{'deixis ' + name:<40}{rate:>14.0f}")
-    print(f"{'deixis ' + FINE:<40}{fine_rate:>14.0f}")
+    print(f"{'deixis ' + COARSE:<40}{coarse_rate:>14.0f}")
     print(f"{'pybullet DeepMimic humanoid':<40}{(bullet or float('nan')):>14.0f}")
     print(f"{f'raw mj_step x{substeps} (1 thread)':<40}{raw:>14.0f}")
     for name, rate in physics_rows.items():
@@ -254,7 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     if bullet:
         print(f"ratio vs pybullet: {result['ratio_vs_pybullet']:.1f}x (best), "
               f"{result['ratio_vs_pybullet_one_thread']:.1f}x (1 thread, N=64), "
-              f"{result['ratio_vs_pybullet_same_physics']:.1f}x (1 thread, N=64, both at 1/240 s x 8)")
+              f"{result['ratio_vs_pybullet_at_1_120_s']:.1f}x (1 thread, N=64, ours at 1/120 s x 4)")
     print(f"overhead vs raw physics (1 thread, N=64): {result['overhead_vs_raw']:.2f}x")
     if bullet:
         print(f"per CPU-second (1 thread, N=64): {result['ratio_vs_pybullet_per_cpu_s']:.1f}x pybullet, "
