@@ -138,3 +138,25 @@ def test_view_without_a_display_says_what_to_do(monkeypatch, capsys):
     assert main(["view", "dm32"]) == 2
     err = capsys.readouterr().err
     assert "no display" in err and "deixis render" in err and "Traceback" not in err
+
+
+def test_view_command_builds_the_session_it_is_asked_for(tmp_path, monkeypatch, capsys):
+    from deixis.motion.c3d import MarkerTake, write_c3d
+    from deixis.motion.npz import write_npz
+
+    monkeypatch.setenv("DISPLAY", ":0")
+    shown = []
+    monkeypatch.setattr(viewer, "run_window", lambda session, realtime=True: shown.append(session))
+    clip = pointing_clip("left", elevation=1.2)
+    write_npz(clip, tmp_path / "take.npz")
+    assert main(["view", "--clip", str(tmp_path / "take.npz")]) == 0
+    assert isinstance(shown[-1], ClipPlayback) and shown[-1].clip.n_frames == clip.n_frames
+    assert main(["view", "dm32", "--target", "2", "-0.4", "1.5"]) == 0
+    live = shown[-1]
+    assert isinstance(live, LiveSession) and live.goal.label == "your target" and live.hand == "right"
+    assert len(live.goals) == 13  # yours, then the 12 held-out targets
+    markers = MarkerTake(100.0, ["a"], np.zeros((5, 1, 3)))
+    write_c3d(markers, tmp_path / "m.c3d")
+    capsys.readouterr()
+    assert main(["view", "--clip", str(tmp_path / "m.c3d")]) == 2
+    assert "marker take has no skeleton" in capsys.readouterr().err
