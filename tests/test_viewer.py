@@ -12,7 +12,8 @@ from deixis.cli import main
 from deixis.rl.policy import load_policy
 from deixis.sim.demo_clips import pointing_clip
 from deixis import viewer
-from deixis.viewer import KEY_B, KEY_H, KEY_N, KEY_R, KEY_SPACE, ClipPlayback, Goal, LiveSession
+from deixis.viewer import (KEY_BACKSPACE, KEY_DOWN, KEY_ENTER, KEY_RIGHT, KEY_SPACE, KEY_UP, ClipPlayback, Goal,
+                           LiveSession)
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +30,7 @@ def rest_qpos():
 
 
 def test_live_session_runs_the_policy_and_restarts_after_the_hold(session):
-    session.handle_key(KEY_R)
+    session.handle_key(KEY_BACKSPACE)
     start = session.step()  # applies the restart, then one control step
     assert session.ended_for == -1
     for _ in range(29):
@@ -44,10 +45,10 @@ def test_live_session_runs_the_policy_and_restarts_after_the_hold(session):
 
 
 def test_keys_change_goal_hand_and_pause(session):
-    session.handle_key(KEY_N)
+    session.handle_key(KEY_UP)
     session.step()
     assert session.goal.label == "second" and session.hand == "left"
-    session.handle_key(KEY_H)
+    session.handle_key(KEY_RIGHT)
     session.step()
     assert session.hand == "right" and np.allclose(session.target, [1.8, 0.8, 1.2])
     session.handle_key(KEY_SPACE)
@@ -55,15 +56,18 @@ def test_keys_change_goal_hand_and_pause(session):
     assert session.paused and np.array_equal(session.step(), frozen)
     session.handle_key(KEY_SPACE)
     assert not np.array_equal(session.step(), frozen)
-    session.handle_key(KEY_B)
+    session.handle_key(KEY_ENTER)
     session.step()
     (x0, x1), (y0, y1), (z0, z1) = viewer.RANDOM_TARGET_BOX
     x, y, z = session.target
     assert x0 <= x <= x1 and y0 <= y <= y1 and z0 <= z <= z1
     assert session.hand == ("left" if y > 0 else "right") and session.goal.label == "random target"
-    session.handle_key(KEY_N)  # back to the list, after "second"
+    session.handle_key(KEY_DOWN)  # back to the list: the one before "second"
     session.step()
     assert session.goal.label == "first"
+    session.handle_key(KEY_DOWN)  # and round
+    session.step()
+    assert session.goal.label == "second"
 
 
 def test_clip_playback_follows_the_clip_and_shows_the_target_while_moving():
@@ -128,7 +132,7 @@ def test_window_loop_draws_target_and_pointing_ray(session, monkeypatch):
     assert window.user_scn.ngeom == 2  # target sphere and forearm ray
     assert window.user_scn.geoms[0].type == mujoco.mjtGeom.mjGEOM_SPHERE
     np.testing.assert_allclose(window.user_scn.geoms[0].pos, session.target, atol=1e-6)
-    assert session.policy.name in window.texts[2] and "N: next target" in window.texts[3]
+    assert session.policy.name in window.texts[2] and "Up/Down: next/previous target" in window.texts[3]
 
 
 def test_view_without_a_display_says_what_to_do(monkeypatch, capsys):

@@ -17,10 +17,11 @@ import numpy as np
 from deixis.errors import DeixisError
 from deixis.motion.clip import MotionClip
 
-KEY_HELP = "space: pause   N: next target   B: random target   H: other hand   R: restart   Esc: quit"
-# GLFW key codes, as MuJoCo's viewer passes them to key_callback.
-KEY_SPACE, KEY_B, KEY_H, KEY_N, KEY_R = 32, 66, 72, 78, 82
-#: Random targets ("B") are drawn from this box in the character's frame (m): in front, at pointing heights.
+KEY_HELP = "Up/Down: next/previous target   Enter: random target   Left/Right: that hand   Space: pause   Backspace: restart"
+# GLFW key codes, as MuJoCo's viewer passes them to key_callback. Letters are avoided: MuJoCo's viewer already
+# binds most of them to its rendering flags.
+KEY_SPACE, KEY_ENTER, KEY_BACKSPACE, KEY_RIGHT, KEY_LEFT, KEY_DOWN, KEY_UP = 32, 257, 259, 262, 263, 264, 265
+#: Random targets (Enter) are drawn from this box in the character's frame (m): in front, at pointing heights.
 RANDOM_TARGET_BOX = ((1.0, 2.5), (-1.5, 1.5), (0.5, 2.0))
 
 
@@ -71,16 +72,16 @@ class LiveSession:
         if key == KEY_SPACE:
             self.paused = not self.paused
             return
-        if key == KEY_N:
-            self.goal_index = (self.goal_index + 1) % len(self.goals)
+        if key in (KEY_UP, KEY_DOWN):
+            self.goal_index = (self.goal_index + (1 if key == KEY_UP else -1)) % len(self.goals)
             self.goal = self.goals[self.goal_index]
-        elif key == KEY_B:
+        elif key == KEY_ENTER:
             low, high = np.array(RANDOM_TARGET_BOX).T
             target = self.rng.uniform(low, high)
             self.goal = Goal(target, "left" if target[1] > 0 else "right", "random target")
-        elif key == KEY_H:
-            self.goal = Goal(self.goal.target, "left" if self.goal.hand == "right" else "right", self.goal.label)
-        elif key != KEY_R:
+        elif key in (KEY_LEFT, KEY_RIGHT):
+            self.goal = Goal(self.goal.target, "left" if key == KEY_LEFT else "right", self.goal.label)
+        elif key != KEY_BACKSPACE:
             return
         self.restart()
 
@@ -148,7 +149,7 @@ class ClipPlayback:
             key = self._pending.pop(0)
             if key == KEY_SPACE:
                 self.paused = not self.paused
-            elif key == KEY_R:
+            elif key == KEY_BACKSPACE:
                 self.time = 0.0
         if not self.paused:
             self.time += self.dt

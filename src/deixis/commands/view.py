@@ -8,15 +8,15 @@ import argparse
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("view", help="interactive viewer: a policy points live at targets you pick, or a clip plays",
-                       description=__doc__ + " Keys: space pause, N next held-out target, B random target, "
-                                              "H other hand, R restart.")
+                       description=__doc__ + " Keys: Up/Down next/previous held-out target, Enter random "
+                                              "target, Left/Right that hand, Space pause, Backspace restart.")
     p.add_argument("policy", nargs="?", default=None,
                    help="policy file or bundled name (default: the best bundled policy)")
     p.add_argument("--target", nargs=3, type=float, default=None, metavar=("X", "Y", "Z"),
-                   help="first target in metres (x forward, y left, z up); N then steps through the held-out targets")
+                   help="first target in metres (x forward, y left, z up); Up/Down then step through the held-out ones")
     p.add_argument("--hand", choices=("right", "left"), default=None, help="hand for --target (default: its side)")
     p.add_argument("--clip", default=None, help="play this motion file instead of running a policy")
-    p.add_argument("--dataset", default=None, help="dataset whose held-out targets N steps through (default: the default set)")
+    p.add_argument("--dataset", default=None, help="dataset whose held-out targets Up/Down step through (default: the default set)")
     p.set_defaults(func=run)
 
 
