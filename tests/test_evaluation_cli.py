@@ -67,6 +67,20 @@ def test_evaluate_writes_tables_and_figure_and_guards_held_out_targets(policies,
     assert "--allow-train-targets" in capsys.readouterr().err and not (tmp_path / "g" / "results.json").exists()
 
 
+def test_two_policies_of_one_experiment_get_rows_of_their_own(policies, synthetic_dataset, tmp_path, capsys):
+    rest, _ = policies
+    copy = tmp_path / "rest-copy.pt"
+    copy.write_bytes(rest.read_bytes())
+    out = tmp_path / "eval"
+    args = ["--dataset", str(synthetic_dataset.root), "--out", str(out)]
+    assert main(["evaluate", str(rest), str(copy), *args]) == 0
+    data = json.loads((out / "results.json").read_text())
+    assert set(data["results"]) == {"ground truth", "rest [rest.pt]", "rest [rest-copy.pt]"}
+    capsys.readouterr()
+    assert main(["evaluate", str(rest), str(rest), *args]) == 2
+    assert "given more than once" in capsys.readouterr().err
+
+
 def test_render_writes_a_video_and_a_strip(policies, tmp_path):
     pytest.importorskip("imageio_ffmpeg")
     _, raise_arm = policies

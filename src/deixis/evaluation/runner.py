@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from deixis.dataset import Dataset
+from deixis.errors import DeixisError
 from deixis.evaluation.protocol import (
     CONTROL_HZ,
     DEFAULT_HORIZON,
@@ -27,16 +28,33 @@ class Evaluation:
     paths: dict[str, Path]
 
 
+def row_names(policies: list[Policy]) -> list[str]:
+    """Table rows are named by experiment; policies of the same experiment also get their file's name."""
+    names = [policy.name for policy in policies]
+    out = []
+    for policy, name in zip(policies, names):
+        if names.count(name) > 1:
+            source = getattr(policy, "source", "") or "?"
+            name = f"{name} [{source if source == 'bundled' else Path(source).name}]"
+        out.append(name)
+    if len(set(out)) < len(out):
+        dupes = sorted({n for n in out if out.count(n) > 1})
+        raise DeixisError(f"policies {', '.join(dupes)} are given more than once; give each policy once")
+    return out
+
+
 def evaluate(policies: list[Policy], ds: Dataset, out_dir: Path, horizon: str = DEFAULT_HORIZON,
              selection: str = "test", allow_train_targets: bool = False, progress=None) -> Evaluation:
     episodes = heldout_episodes(ds, selection)
     for policy in policies:  # refuse before spending any time
         check_heldout(policy, episodes, allow_train_targets)
     results = [ground_truth_result(episodes, horizon)]
-    for policy in policies:
+    for policy, name in zip(policies, row_names(policies)):
         if progress:
-            progress(f"evaluating {policy.name} on {len(episodes)} held-out targets")
-        results.append(run_policy(policy, episodes, horizon))
+            progress(f"evaluating {name} on {len(episodes)} held-out targets")
+        result = run_policy(policy, episodes, horizon)
+        result.name = name
+        results.append(result)
     paths = write_tables({r.name: r.summary for r in results}, out_dir, synthetic=ds.synthetic, horizon=horizon)
     curves = {r.name: r.curves for r in results}
     paths["figure"] = plot_reward_curves(curves, [ep.label for ep in episodes], 1.0 / CONTROL_HZ,

@@ -31,6 +31,7 @@ class Policy:
         self.actor = actor.eval()
         self.normalizer = normalizer
         self.meta = meta
+        self.source = ""  # "bundled", or the file it was loaded from
 
     @property
     def name(self) -> str:
@@ -99,7 +100,10 @@ def load_policy(path: str | Path) -> Policy:
     normalizer = RunningNormalizer(state["obs_size"], clip=state["obs_clip"], eps=state["obs_eps"])
     normalizer.mean = state["obs_mean"].numpy().astype(np.float64)
     normalizer.var = state["obs_var"].numpy().astype(np.float64)
-    return Policy(actor, normalizer, state["meta"])
+    policy = Policy(actor, normalizer, state["meta"])
+    bundled = path.resolve().parent == Path(str(resources.files("deixis").joinpath("policies"))).resolve()
+    policy.source = "bundled" if bundled else str(path)
+    return policy
 
 
 def bundled_policies() -> list[str]:
