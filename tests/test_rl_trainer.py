@@ -133,6 +133,9 @@ def test_learning_curves_plot(tmp_path):
     (tmp_path / "summary.json").write_text(json.dumps(summary))
     plot_learning_curves([tmp_path / "summary.json"], tmp_path / "curves.png")
     assert (tmp_path / "curves.png").read_bytes()[:4] == b"\x89PNG"
+    assert 0 < summary["eval_history"][0]["wall_seconds"] <= summary["wall_seconds"]  # for curves against time
+    plot_learning_curves([tmp_path / "summary.json"], tmp_path / "by_time.png", x_axis="minutes")
+    assert (tmp_path / "by_time.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_time_budget_stops_early_with_a_saved_policy_and_summary(tmp_path, capsys):

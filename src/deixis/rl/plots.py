@@ -12,8 +12,11 @@ PANELS = (("eval_imitation_reward", "imitation reward r_I (from clip start)"),
           ("eval_fall_rate", "fall rate (from clip start)"))
 
 
-def plot_learning_curves(summary_files: list[str | Path], path: str | Path) -> None:
-    """One PNG with a panel per metric; x = training samples (millions)."""
+def plot_learning_curves(summary_files: list[str | Path], path: str | Path, x_axis: str = "samples") -> None:
+    """One PNG with a panel per metric; x = training samples (millions) or training time (``"minutes"``, from
+    the time each evaluation records)."""
+    if x_axis not in ("samples", "minutes"):
+        raise ValueError(f"x_axis must be 'samples' or 'minutes', got {x_axis!r}")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -23,16 +26,19 @@ def plot_learning_curves(summary_files: list[str | Path], path: str | Path) -> N
     for file in summary_files:
         summary = json.loads(Path(file).read_text())
         history = summary.get("eval_history", [])
-        final = {"samples": summary["samples"], **{k: summary.get(k) for k, _ in PANELS}}
+        final = {"samples": summary["samples"], "wall_seconds": summary.get("wall_seconds"),
+                 **{k: summary.get(k) for k, _ in PANELS}}
         points = [*history, final] if not history or history[-1]["samples"] != summary["samples"] else history
-        x = [p["samples"] / 1e6 for p in points]
+        if x_axis == "minutes":
+            points = [p for p in points if p.get("wall_seconds") is not None]
+        x = [p["samples"] / 1e6 if x_axis == "samples" else p["wall_seconds"] / 60 for p in points]
         for ax, (key, _) in zip(axes, PANELS):
             y = [p[key][0] if isinstance(p.get(key), list) else p.get(key) for p in points]
             if all(v is not None for v in y):
                 ax.plot(x, y, marker="o", ms=3, label=summary["experiment"])
     for ax, (_, title) in zip(axes, PANELS):
         ax.set_title(title, fontsize=9)
-        ax.set_xlabel("samples (M)")
+        ax.set_xlabel("samples (M)" if x_axis == "samples" else "training time (min)")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.tight_layout()
