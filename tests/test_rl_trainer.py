@@ -54,7 +54,10 @@ def test_resume_equals_uninterrupted_run(tmp_path, mode):
     assert np.array_equal(straight.ppo.obs_normalizer.mean, second.ppo.obs_normalizer.mean)
     assert straight.counters.history == second.counters.history
     assert len(straight.counters.evaluations) == 2  # every 2 iterations, deterministic, no RNG touched
-    assert straight.counters.evaluations == second.counters.evaluations
+    def numbers(evaluations):  # the wall-clock time each was taken at is the one thing that may differ
+        return [{k: v for k, v in e.items() if k != "wall_seconds"} for e in evaluations]
+
+    assert numbers(straight.counters.evaluations) == numbers(second.counters.evaluations)
     # ...and training did change the policy.
     assert not torch.equal(a["actor.mean_net.0.weight"], params(Trainer(tiny(mode), tmp_path / "fresh", progress=False,
                                                                           tensorboard=False))["actor.mean_net.0.weight"])

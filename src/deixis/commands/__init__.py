@@ -1,10 +1,10 @@
-"""Subcommands of the ``deixis`` CLI, one module each (discovered by ``deixis.cli``)."""
+"""Subcommands of the ``deixis`` CLI, one module each (discovered by ``deixis.cli``), and the flags they share."""
 
-from argparse import ArgumentParser, Namespace  # noqa: E402
+from argparse import ArgumentParser, Namespace
 
 
 def add_bvh_options(parser: ArgumentParser) -> None:
-    """The flags that steer how a BVH file is read and retargeted (ignored by no other format: they are refused)."""
+    """The flags that steer how a BVH file is read and retargeted (other formats refuse them)."""
     group = parser.add_argument_group("BVH input")
     group.add_argument("--joint-map", default=None, metavar="MAP",
                        help="BVH joint names: cmu, mixamo, anatomical, deixis, or a YAML file (default: detected)")

@@ -235,15 +235,13 @@ class Trainer:
                 self._log(writer, log)
                 bar.update(1)
                 bar.set_postfix_str(_postfix(log))
-                if self.counters.iteration % t.checkpoint_every == 0 or self.counters.iteration == t.iterations:
+                out_of_time = max_minutes is not None and self.counters.wall_seconds >= 60.0 * max_minutes
+                stopping = self._stop_requested or out_of_time
+                if stopping or self.counters.iteration % t.checkpoint_every == 0 or self.counters.iteration == t.iterations:
                     self.save()
-                if self._stop_requested:
-                    interrupted = True
+                if stopping:
+                    interrupted = self._stop_requested
                     break
-                if max_minutes is not None and self.counters.wall_seconds >= 60.0 * max_minutes:
-                    break
-        if interrupted or self.counters.iteration % t.checkpoint_every:
-            self.save()
         bar.close()
         if writer is not None:
             writer.close()
