@@ -39,7 +39,7 @@ class LiveSession:
     ``episode_s``; it then holds ``hold_s`` and starts again. Keys (``handle_key``) change goal, hand or pause."""
 
     def __init__(self, policy, goals: list[Goal], episode_s: float = 3.0, hold_s: float = 1.0, seed: int = 0):
-        from deixis.sim import PointingVecEnv, SimConfig
+        from deixis.evaluation.protocol import policy_env
 
         if not goals:
             raise DeixisError("the viewer needs at least one target")
@@ -49,16 +49,16 @@ class LiveSession:
         self.goal = self.goals[0]
         self.episode_s, self.hold_steps = float(episode_s), int(round(hold_s * 30))
         self.rng = np.random.default_rng(seed)
-        self.env = PointingVecEnv(1, None, SimConfig(**{**policy.sim_config, "nthread": 1}), autoreset=False)
+        self.env = policy_env(policy, 1)
         self.dt = self.env.control_dt
         self.paused = False
         self._pending: list[int] = []  # keys arrive on the window's thread; they are applied in step()
         self.restart()
 
     def restart(self) -> None:
-        self.obs, info = self.env.reset(seed=0, options={
-            "init": "rest", "target": self.goal.target[None], "hand": np.array([self.goal.hand], dtype=object),
-            "duration": np.array([self.episode_s])})
+        from deixis.evaluation.protocol import reset_at_rest
+
+        self.obs, _ = reset_at_rest(self.env, self.goal.target[None], [self.goal.hand], np.array([self.episode_s]))
         start = self.env.evaluate_rewards()
         self.reward, self.angle = float(start["reward_pointing"][0]), float(start["pointing_angle"][0])
         self.best_reward = self.reward

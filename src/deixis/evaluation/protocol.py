@@ -135,20 +135,29 @@ class Rollout:
     dt: float
 
 
+def policy_env(policy: Policy, num_envs: int, nthread: int = 1):
+    """A reference-free ``PointingVecEnv`` with the physics and observations ``policy`` was trained with."""
+    from deixis.sim import PointingVecEnv, SimConfig
+
+    config = SimConfig(**{**policy.sim_config, "nthread": nthread})
+    return PointingVecEnv(num_envs=num_envs, clips=None, config=config, autoreset=False)
+
+
+def reset_at_rest(env, targets: np.ndarray, hands: list[str], durations: np.ndarray) -> tuple[np.ndarray, dict]:
+    """Start every env of ``env`` from the rest pose, env i pointing at targets[i] with hands[i] for durations[i] s."""
+    return env.reset(seed=0, options={"init": "rest", "target": np.asarray(targets, float),
+                                      "hand": np.array(hands, dtype=object), "duration": np.asarray(durations, float)})
+
+
 def rollout_from_rest(policy: Policy, targets: np.ndarray, hands: list[str], durations: np.ndarray,
                       steps: np.ndarray, nthread: int = 1) -> Rollout:
     """Run ``policy`` deterministically from the rest pose, env i with targets[i], hands[i] for steps[i] steps."""
-    from deixis.sim import PointingVecEnv, SimConfig
-
     n = len(targets)
-    config = {**policy.sim_config, "nthread": nthread}
-    env = PointingVecEnv(num_envs=n, clips=None, config=SimConfig(**config), autoreset=False)
+    env = policy_env(policy, n, nthread)
     steps = np.asarray(steps, int)
     n_steps = int(steps.max())
     try:
-        obs, info = env.reset(seed=0, options={"init": "rest", "target": np.asarray(targets, float),
-                                               "hand": np.array(hands, dtype=object),
-                                               "duration": np.asarray(durations, float)})
+        obs, info = reset_at_rest(env, targets, hands, durations)
         rewards = np.full((n, n_steps + 1), np.nan)
         angles = np.full((n, n_steps + 1), np.nan)
         qpos = np.zeros((n, n_steps + 1, env.physics.model.nq))

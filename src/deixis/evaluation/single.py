@@ -50,18 +50,17 @@ def default_hand(target: np.ndarray) -> str:
 def default_policy_name() -> str:
     """The bundled policy with the best held-out r_max in its training summary (``policies/<name>.json``)."""
     import json
-    from importlib import resources
 
-    from deixis.rl.policy import bundled_policies
+    from deixis.rl.policy import bundled_folder, bundled_policies
 
     names = bundled_policies()
     if not names:
         raise DeixisError("no bundled policy is installed; train one with `deixis train dm32` and pass its policy.pt")
-    folder = resources.files("deixis").joinpath("policies")
+    folder = bundled_folder()
 
     def heldout_r_max(name: str) -> float:
         try:
-            return float(json.loads(folder.joinpath(f"{name}.json").read_text())["heldout_r_max"][0])
+            return float(json.loads((folder / f"{name}.json").read_text())["heldout_r_max"][0])
         except (OSError, KeyError, ValueError, TypeError, IndexError):
             return float("-inf")
 

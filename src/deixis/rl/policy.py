@@ -101,14 +101,18 @@ def load_policy(path: str | Path) -> Policy:
     normalizer.mean = state["obs_mean"].numpy().astype(np.float64)
     normalizer.var = state["obs_var"].numpy().astype(np.float64)
     policy = Policy(actor, normalizer, state["meta"])
-    bundled = path.resolve().parent == Path(str(resources.files("deixis").joinpath("policies"))).resolve()
-    policy.source = "bundled" if bundled else str(path)
+    policy.source = "bundled" if path.resolve().parent == bundled_folder().resolve() else str(path)
     return policy
+
+
+def bundled_folder() -> Path:
+    """Where the package keeps its trained policies (``<name>.pt`` with a ``<name>.json`` summary)."""
+    return Path(str(resources.files("deixis").joinpath("policies")))
 
 
 def bundled_policies() -> list[str]:
     """Names of the trained policies shipped with the package."""
-    folder = resources.files("deixis").joinpath("policies")
+    folder = bundled_folder()
     if not folder.is_dir():
         return []
     return sorted(p.name[:-3] for p in folder.iterdir() if p.name.endswith(".pt"))
@@ -120,7 +124,7 @@ def _resolve(path: str | Path) -> Path:
         return p
     name = str(path).lower().replace("_", "-")
     if name in bundled_policies():
-        return Path(str(resources.files("deixis").joinpath("policies", f"{name}.pt")))
+        return bundled_folder() / f"{name}.pt"
     bundled = ", ".join(bundled_policies()) or "none"
     raise FormatError(p, f"no such policy file (bundled policies: {bundled})")
 
