@@ -7,7 +7,7 @@ of: rollout time, update time (AMP + PPO), and samples/s end to end. The first i
 counted. Writes benchmarks/results/train_throughput.json.
 
     .venv/bin/python benchmarks/train_throughput.py [--experiments dm32 amp-fr] [--threads 1 2]
-        [--torch-threads 1 2] [--iterations 4]
+        [--update-threads 1 2] [--iterations 4]
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def measure(name: str, nthread: int, torch_threads: int, iterations: int) -> dict:
+def measure(name: str, nthread: int, update_threads: int, iterations: int) -> dict:
     import numpy as np
     import torch
 
@@ -34,7 +34,7 @@ def measure(name: str, nthread: int, torch_threads: int, iterations: int) -> dic
 
     exp = load_experiment(name)
     exp.sim = exp.sim.with_updates(nthread=nthread)
-    exp.train.torch_threads = torch_threads
+    exp.train.update_threads = update_threads
     with tempfile.TemporaryDirectory() as tmp:
         trainer = Trainer(exp, Path(tmp) / "run", progress=False, tensorboard=False)
         # Time the rollout separately by wrapping the collector the trainer calls.
@@ -62,7 +62,8 @@ def measure(name: str, nthread: int, torch_threads: int, iterations: int) -> dic
     samples = exp.train.samples_per_iteration
     total = statistics.median(totals[1:])
     rollout = statistics.median(rollout_times[1:])
-    return {"experiment": name, "mujoco_threads": nthread, "torch_threads": torch.get_num_threads(),
+    return {"experiment": name, "mujoco_threads": nthread, "rollout_torch_threads": exp.train.torch_threads,
+            "update_threads": update_threads,
             "num_envs": exp.train.num_envs, "samples_per_iteration": samples,
             "rollout_s": round(rollout, 3), "update_s": round(total - rollout, 3), "iteration_s": round(total, 3),
             "samples_per_s": round(samples / total), "rollout_samples_per_s": round(samples / rollout)}
@@ -72,18 +73,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--experiments", nargs="+", default=["dm32", "amp-fr"])
     parser.add_argument("--threads", nargs="+", type=int, default=[1, 2], help="MuJoCo batch threads")
-    parser.add_argument("--torch-threads", nargs="+", type=int, default=[1],
-                        help="torch threads (the PPO/AMP update; the project default is 1)")
+    parser.add_argument("--update-threads", nargs="+", type=int, default=[1, 2],
+                        help="torch threads for the PPO/AMP update (train.update_threads; the rollout keeps 1)")
     parser.add_argument("--iterations", type=int, default=4, help="timed iterations per case (after one warm-up)")
     args = parser.parse_args()
 
     rows = [measure(name, n, tt, args.iterations) for name in args.experiments for n in args.threads
-            for tt in args.torch_threads]
-    header = f"{'experiment':<10} {'mj thr':>6} {'pt thr':>6} {'envs':>5} {'samples/it':>10} {'rollout s':>9} {'update s':>9} " \
+            for tt in args.update_threads]
+    header = f"{'experiment':<10} {'mj thr':>6} {'upd thr':>7} {'envs':>5} {'samples/it':>10} {'rollout s':>9} {'update s':>9} " \
              f"{'samples/s':>10} {'rollout/s':>10}"
     print(header)
     for r in rows:
-        print(f"{r['experiment']:<10} {r['mujoco_threads']:>6} {r['torch_threads']:>6} {r['num_envs']:>5} {r['samples_per_iteration']:>10} "
+        print(f"{r['experiment']:<10} {r['mujoco_threads']:>6} {r['update_threads']:>7} {r['num_envs']:>5} {r['samples_per_iteration']:>10} "
               f"{r['rollout_s']:>9.3f} {r['update_s']:>9.3f} {r['samples_per_s']:>10} {r['rollout_samples_per_s']:>10}")
     out = ROOT / "benchmarks" / "results" / "train_throughput.json"
     out.parent.mkdir(parents=True, exist_ok=True)

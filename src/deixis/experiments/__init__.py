@@ -41,7 +41,8 @@ class TrainConfig:
     total_samples: int = 3_000_000
     checkpoint_every: int = 10      # iterations
     seed: int = 0
-    torch_threads: int = 1
+    torch_threads: int = 1          # torch threads while collecting (beside MuJoCo's)
+    update_threads: int = 0         # torch threads for the PPO / AMP update, when MuJoCo idles (0 = all CPUs)
     eval_episodes: int = 16         # deterministic evaluation at the end of training
     eval_every: int = 0             # also every this many iterations (0 = only at the end)
 
@@ -99,6 +100,8 @@ class Experiment:
         for key in ("num_envs", "steps_per_iteration", "total_samples", "checkpoint_every", "torch_threads"):
             if getattr(train, key) < 1:
                 raise DeixisError(f"{where}: train.{key} must be at least 1, got {getattr(train, key)}")
+        if train.update_threads < 0:
+            raise DeixisError(f"{where}: train.update_threads must be 0 (all CPUs) or more, got {train.update_threads}")
         ppo = _section(PPOConfig, d, "ppo", where)
         if ppo.activation not in ("elu", "relu", "tanh"):
             raise DeixisError(f"{where}: ppo.activation must be one of elu, relu, tanh, got {ppo.activation!r}")

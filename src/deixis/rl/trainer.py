@@ -15,6 +15,7 @@ checkpoint stays valid). At the end a deterministic evaluation writes ``summary.
 from __future__ import annotations
 
 import json
+import os
 import signal
 import time
 from collections import defaultdict
@@ -187,6 +188,9 @@ class Trainer:
         recorder = StepRecorder()
         rollout, _ = collect_rollout(self.env, self.ppo, obs, t.steps_per_iteration, on_step=recorder)
         log = recorder.means()
+        # The update runs while MuJoCo's threads idle, so it may use every core; the rollout keeps torch to
+        # one thread beside MuJoCo's (more threads there fight over the cores and slow both).
+        torch.set_num_threads(t.update_threads or os.cpu_count() or 1)
         if self.amp is not None:
             features = np.concatenate(recorder.amp_obs)
             style = self.amp.style_reward(features)
@@ -195,6 +199,7 @@ class Trainer:
             log["reward_style"] = float(style.mean())
             log.update(self.amp.update(features, self.reference, self.rng))
         log.update(self.ppo.update(rollout))
+        torch.set_num_threads(t.torch_threads)
         log["reward_total"] = float(rollout.rewards.mean())
         c.iteration += 1
         c.samples += rollout.num_samples
