@@ -1,5 +1,7 @@
 """Experiment configs: the bundled files load and say what the paper's experiments say; errors name the key."""
 
+import re
+
 import pytest
 
 from deixis.errors import DeixisError
@@ -37,11 +39,12 @@ def test_bundled_experiments_match_the_paper():
     ({"sim": {"mode": "mimic"}}, "mode must be one of"),
     ({"sim": {"substep": 8}}, "unknown key"),
     ({"train": {"num_envs": 0}}, "train.num_envs must be at least 1"),
+    ({"train": {"update_threads": -1}}, "train.update_threads must be 0 (all CPUs) or more"),
     ({"data": {"source": "web"}}, "data.source must be one of"),
     ({"amp": []}, "section 'amp' must be a mapping"),
 ])
 def test_config_errors_name_the_key_and_what_is_allowed(config, message):
-    with pytest.raises(DeixisError, match=message.replace("(", r"\(").replace("[", r"\[")):
+    with pytest.raises(DeixisError, match=re.escape(message)):
         Experiment.from_dict(config, "test.yaml")
 
 

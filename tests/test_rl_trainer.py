@@ -63,6 +63,34 @@ def test_resume_equals_uninterrupted_run(tmp_path, mode):
                                                                           tensorboard=False))["actor.mean_net.0.weight"])
 
 
+def test_update_uses_its_own_torch_threads_and_the_rollout_keeps_one(tmp_path, monkeypatch):
+    import deixis.rl.trainer as trainer_module
+
+    seen = {}
+    collect, update = trainer_module.collect_rollout, trainer_module.PPO.update
+
+    def spy_collect(*args, **kwargs):
+        seen["rollout"] = torch.get_num_threads()
+        return collect(*args, **kwargs)
+
+    def spy_update(self, *args, **kwargs):
+        seen["update"] = torch.get_num_threads()
+        return update(self, *args, **kwargs)
+
+    monkeypatch.setattr(trainer_module, "collect_rollout", spy_collect)
+    monkeypatch.setattr(trainer_module.PPO, "update", spy_update)
+    previous = torch.get_num_threads()
+    try:
+        exp = tiny()
+        exp.train.update_threads = 2
+        trainer = Trainer(exp, tmp_path / "run", progress=False, tensorboard=False)
+        trainer.iterate()
+        assert seen == {"rollout": 1, "update": 2}
+        assert torch.get_num_threads() == 1  # back to the rollout's count for the next iteration
+    finally:
+        torch.set_num_threads(previous)
+
+
 def test_policy_file_reproduces_the_trained_actor(tmp_path):
     trainer = Trainer(tiny(), tmp_path / "run", progress=False, tensorboard=False)
     summary = trainer.train()

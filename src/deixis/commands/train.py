@@ -16,7 +16,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the config's train.seed)")
     p.add_argument("--samples", type=int, default=None, help="override the sample budget (train.total_samples)")
     p.add_argument("--minutes", type=float, default=None,
-                   help="stop after this much training time (resumed time included), as if the budget were reached")
+                   help="stop after this much training time (resumed time included) or at the sample budget, "
+                        "whichever comes first; raise the budget with --samples to train for the full time")
     p.add_argument("--sim-threads", type=int, default=None,
                    help="MuJoCo threads (sim.nthread; 0 = all CPUs); results do not depend on it")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
