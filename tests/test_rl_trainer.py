@@ -169,6 +169,26 @@ def test_learning_curves_plot(tmp_path):
     assert (tmp_path / "by_time.png").read_bytes()[:4] == b"\x89PNG"
 
 
+def test_curves_command_reads_run_folders_checkpoints_and_bundled_names(tmp_path, capsys):
+    run = tmp_path / "run"
+    Trainer(tiny(iterations=2), run, progress=False, tensorboard=False).train()
+    live = tmp_path / "live"  # a run still training has a checkpoint but no summary yet
+    live.mkdir()
+    (live / "checkpoint.pt").write_bytes((run / "checkpoint.pt").read_bytes())
+    out = tmp_path / "curves.png"
+    assert main(["curves", str(run), str(live), "dm32", "--x", "minutes", "--out", str(out)]) == 0
+    assert out.read_bytes()[:4] == b"\x89PNG"
+    printed = capsys.readouterr().out
+    assert "run: 1 evaluations" in printed and "live: 1 evaluations" in printed and "dm32: " in printed
+
+    assert main(["curves", str(tmp_path / "nothing"), "--out", str(tmp_path / "x.png")]) == 2
+    assert "no such run folder, summary file or bundled policy" in capsys.readouterr().err
+    (tmp_path / "bad.json").write_text("{not json")
+    assert main(["curves", str(tmp_path / "bad.json"), "--out", str(tmp_path / "x.png")]) == 2
+    assert "not a readable summary JSON" in capsys.readouterr().err
+    assert not (tmp_path / "x.png").exists()
+
+
 def test_time_budget_stops_early_with_a_saved_policy_and_summary(tmp_path, capsys):
     trainer = Trainer(tiny(iterations=6), tmp_path / "run", progress=False, tensorboard=False)
     summary = trainer.train(max_minutes=1e-9)  # spent after the first iteration
