@@ -25,7 +25,6 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def measure(name: str, nthread: int, update_threads: int, iterations: int) -> dict:
-
     from deixis.experiments import load_experiment
     from deixis.rl import ppo as ppo_module
     from deixis.rl.trainer import Trainer
