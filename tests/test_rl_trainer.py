@@ -157,15 +157,15 @@ def test_train_command_writes_policy_checkpoint_and_tensorboard(tmp_path, capsys
 
 
 def test_learning_curves_plot(tmp_path):
-    from deixis.rl.plots import plot_learning_curves
+    from deixis.rl.plots import load_run_summary, plot_learning_curves
 
     summary = Trainer(tiny(iterations=2), tmp_path / "run", progress=False, tensorboard=False).train()
     assert len(summary["eval_history"]) == 1
     (tmp_path / "summary.json").write_text(json.dumps(summary))
-    plot_learning_curves([tmp_path / "summary.json"], tmp_path / "curves.png")
+    plot_learning_curves([load_run_summary(tmp_path / "summary.json")], tmp_path / "curves.png")
     assert (tmp_path / "curves.png").read_bytes()[:4] == b"\x89PNG"
     assert 0 < summary["eval_history"][0]["wall_seconds"] <= summary["wall_seconds"]  # for curves against time
-    plot_learning_curves([tmp_path / "summary.json"], tmp_path / "by_time.png", x_axis="minutes")
+    plot_learning_curves([load_run_summary(tmp_path / "summary.json")], tmp_path / "by_time.png", x_axis="minutes")
     assert (tmp_path / "by_time.png").read_bytes()[:4] == b"\x89PNG"
 
 

@@ -51,16 +51,15 @@ def default_policy_name() -> str:
     """The bundled policy with the best held-out r_max in its training summary (``policies/<name>.json``)."""
     import json
 
-    from deixis.rl.policy import bundled_folder, bundled_policies
+    from deixis.rl.policy import bundled_policies, bundled_summary_file
 
     names = bundled_policies()
     if not names:
         raise DeixisError("no bundled policy is installed; train one with `deixis train dm32` and pass its policy.pt")
-    folder = bundled_folder()
 
     def heldout_r_max(name: str) -> float:
         try:
-            return float(json.loads((folder / f"{name}.json").read_text())["heldout_r_max"][0])
+            return float(json.loads(bundled_summary_file(name).read_text())["heldout_r_max"][0])
         except (OSError, KeyError, ValueError, TypeError, IndexError):
             return float("-inf")
 

@@ -17,11 +17,12 @@ PANELS = (("eval_imitation_reward", "imitation reward r_I (from clip start)"),
 def load_run_summary(run: str | Path) -> tuple[str, dict[str, Any]]:
     """(label, summary) of a run folder (``summary.json``, or ``checkpoint.pt`` while it trains), a summary JSON
     file, or a bundled policy's name. Raises DeixisError when there is nothing to plot."""
-    from deixis.rl.policy import bundled_folder
+    from deixis.rl.policy import bundled_name, bundled_summary_file
 
     path = Path(run)
-    if not path.exists() and (bundled_folder() / f"{run}.json").is_file():
-        return str(run), _read_summary(bundled_folder() / f"{run}.json")
+    name = None if path.exists() else bundled_name(run)
+    if name is not None:
+        return name, _read_summary(bundled_summary_file(name))
     if path.is_dir():
         if (path / "summary.json").is_file():
             return path.name, _read_summary(path / "summary.json")
@@ -52,11 +53,9 @@ def _summary_from_checkpoint(path: Path) -> dict[str, Any]:
             "wall_seconds": counters["wall_seconds"], "eval_history": counters["evaluations"]}
 
 
-def plot_learning_curves(runs: list[str | Path | tuple[str, dict[str, Any]]], path: str | Path,
-                         x_axis: str = "samples") -> None:
-    """One PNG with a panel per metric, a line per run (a summary file, or a (label, summary) pair from
-    ``load_run_summary``); x = training samples (millions) or training time (``"minutes"``, from the time each
-    evaluation records)."""
+def plot_learning_curves(runs: list[tuple[str, dict[str, Any]]], path: str | Path, x_axis: str = "samples") -> None:
+    """One PNG with a panel per metric, a line per (label, summary) pair from ``load_run_summary``; x = training
+    samples (millions) or training time (``"minutes"``, from the time each evaluation records)."""
     if x_axis not in ("samples", "minutes"):
         raise ValueError(f"x_axis must be 'samples' or 'minutes', got {x_axis!r}")
     import matplotlib
@@ -65,9 +64,7 @@ def plot_learning_curves(runs: list[str | Path | tuple[str, dict[str, Any]]], pa
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(PANELS), figsize=(4.2 * len(PANELS), 3.2))
-    for run in runs:
-        label, summary = run if isinstance(run, tuple) else (None, _read_summary(Path(run)))
-        label = label or summary["experiment"]
+    for label, summary in runs:
         history = summary.get("eval_history", [])
         final = {"samples": summary["samples"], "wall_seconds": summary.get("wall_seconds"),
                  **{k: summary.get(k) for k, _ in PANELS}}

@@ -118,12 +118,23 @@ def bundled_policies() -> list[str]:
     return sorted(p.name[:-3] for p in folder.iterdir() if p.name.endswith(".pt"))
 
 
+def bundled_name(name: str | Path) -> str | None:
+    """``name`` as a bundled policy's name (case and ``_``/``-`` forgiven), or None if no such policy is bundled."""
+    name = str(name).lower().replace("_", "-")
+    return name if name in bundled_policies() else None
+
+
+def bundled_summary_file(name: str) -> Path:
+    """The training summary (``summary.json`` of its run) shipped beside bundled policy ``name``."""
+    return bundled_folder() / f"{name}.json"
+
+
 def _resolve(path: str | Path) -> Path:
     p = Path(path)
     if p.is_file():
         return p
-    name = str(path).lower().replace("_", "-")
-    if name in bundled_policies():
+    name = bundled_name(path)
+    if name is not None:
         return bundled_folder() / f"{name}.pt"
     bundled = ", ".join(bundled_policies()) or "none"
     raise FormatError(p, f"no such policy file (bundled policies: {bundled})")
