@@ -228,6 +228,12 @@ def test_default_dataset_is_the_shipped_copy_everywhere(tmp_path, monkeypatch, c
     assert again.info["shipped"] == recorded
     default_dataset()
     assert capsys.readouterr().out == ""  # opened as is from now on
+    # A cache copied before a release added a selection (here: anywhere) gets the shipped copy's selections.
+    again.selections.pop("anywhere")
+    again.save()
+    refreshed = default_dataset()
+    assert "lacks the shipped copy's selection(s) anywhere" in capsys.readouterr().out
+    assert "anywhere" in refreshed.selections
 
 
 def test_data_selections_builds_val_for_a_dataset_without_it(tmp_path, capsys, synthetic_dataset):

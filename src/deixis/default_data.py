@@ -95,8 +95,12 @@ def _open_or_generate(path: Path, progress: bool) -> Dataset:
             return ds
         if shipped is not None:
             if ds.info.get("shipped") == shipped.info.get("shipped"):
-                return ds
-            reason = "not the shipped copy (made by another version or on this machine); replacing it with it"
+                missing = sorted(set(shipped.selections) - set(ds.selections))
+                if not missing:
+                    return ds
+                reason = f"lacks the shipped copy's selection(s) {', '.join(missing)}; replacing it with it"
+            else:
+                reason = "not the shipped copy (made by another version or on this machine); replacing it with it"
         elif ds.info.get("generator_version") == GENERATOR_VERSION:
             return ds
         else:

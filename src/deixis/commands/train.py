@@ -60,10 +60,10 @@ def run(args: argparse.Namespace) -> int:
     check_writable_folder(out, f"--out {out}")
     clips = reference_clips(exp.data)
     # Training and evaluation are independent packages: the command hands the trainer its check.
-    check = TrainingCheck(exp, clips)
+    check = TrainingCheck(exp, clips, exp.train.eval_split)
     if check.split is None and exp.data.source == "dataset":
-        print("deixis: note: the dataset has no 'val' selection, so the periodic check covers imitation only "
-              "(`deixis data selections DATASET` builds train/val/test)")
+        print(f"deixis: note: the dataset has no {exp.train.eval_split!r} selection, so the periodic check covers "
+              "imitation only (`deixis data selections DATASET` builds train/val/test)")
     trainer = Trainer(exp, out, clips=clips, progress=not args.no_progress, evaluate=check,
                       record=training_record(exp, clips, eval_split=check.split))
     summary = trainer.train(resume=args.resume, max_minutes=args.minutes)

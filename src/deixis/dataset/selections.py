@@ -9,7 +9,8 @@
   (``default_rng([seed, 360])``), so that every front selection stays what it was. Both are held out.
 - ``train``: every other single-target movement (neither in ``test360`` nor in ``val360``).
 - ``front``: the front-target training movements; ``dm32`` > ``dm16`` > ``dm4`` are nested subsets of it,
-  spread over the front quadrants (a smaller dataset gives a shorter ``dm32``, which says so); ``amp_fr``: ``front`` cut to the raising phase.
+  spread over the front quadrants (a smaller dataset gives a shorter ``dm32``, which says so); ``amp_fr``: ``front`` cut to the raising phase;
+  ``anywhere``: all of ``train`` (front and back targets) cut to the raising phase.
 - ``single``, ``selection``, ``point_and_place``: all movements of each task; ``right``, ``left``: single
   movements by hand.
 """
@@ -35,6 +36,8 @@ BACK_QUADRANTS = ("back_left_top", "back_right_top", "back_left_bottom", "back_r
 N_BACK = 12  # of each 360 split: 3 per back quadrant
 #: The selections that span the whole space (every quadrant), so evaluation reports them per quadrant.
 SPLITS_360 = ("test360", "val360")
+#: The held-out test splits: only ``deixis evaluate`` looks at them, never training or its checks.
+TEST_SPLITS = ("test", "test360")
 
 
 def _interleave(groups: list[list], rng: np.random.Generator) -> list:
@@ -88,6 +91,8 @@ def standard_selections(ds: "Dataset", seed: int = 0) -> dict[str, "Selection"]:
         short = f" (of {n}: the dataset has no more)" if len(sub) < n else ""
         sel[f"dm{n}"] = Selection(f"dm{n}", sub, "full", f"DM-{n}: {len(sub)} front training movements{short} (nested)")
     sel["amp_fr"] = Selection("amp_fr", sorted(front_train), "raise", "AMP-fr: front training movements, raising phase")
+    sel["anywhere"] = Selection("anywhere", list(train), "raise",
+                                "anywhere: every training movement (front and back), raising phase")
     for task in ("single", "selection", "point_and_place"):
         sel[task] = Selection(task, list(by_task.get(task, [])), "full", f"all {task} movements")
     for hand in ("right", "left"):

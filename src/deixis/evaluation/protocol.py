@@ -16,6 +16,8 @@ from deixis.evaluation.metrics import curve_metrics, summarize
 from deixis.evaluation.report import GROUND_TRUTH
 from deixis.motion.clip import MotionClip
 from deixis.pointing import QUADRANTS, RULES, pointing_angle, pose_pointing_angle, pointing_reward, quadrant
+from deixis.sim import SimConfig
+from deixis.sim.goals import in_space
 
 HORIZONS = ("peak", "full")
 DEFAULT_HORIZON = "peak"
@@ -96,6 +98,7 @@ def episodes_from_clips(clips: list[MotionClip], labels: list[str] | None = None
     return episodes
 
 
+SPACE_KEYS = ("target_azimuth_deg", "target_distance", "target_height")
 TRAINED_ON, IN_REGION, NEVER_SEEN, UNKNOWN = "trained on", "inside the training region", "never seen", "unknown"
 
 
@@ -124,14 +127,18 @@ class HeldoutStatus:
 
 def heldout_status(policy: Policy, episodes: list[EvalEpisode]) -> HeldoutStatus:
     """Classify each episode's target against what ``policy`` saw in training (``meta["train_targets"]`` and the
-    goal settings of ``meta["sim_config"]``: ``target_source`` "region" with its ``target_region`` box, and
-    ``target_jitter``, the side of the cube each clip target was jittered in)."""
+    goal settings of ``meta["sim_config"]``: ``target_source`` "region" with its ``target_region`` box, or
+    "space" with its azimuth x distance x height (``deixis.sim.goals``), and ``target_jitter``, the side of the cube each clip target was jittered in)."""
     meta, sim = policy.meta, policy.meta.get("sim_config", {})
     missing = [k for k in ("train_targets",) if k not in meta] + [
         k for k in ("target_source", "target_region", "target_jitter") if k not in sim]
     train = np.asarray(meta.get("train_targets", []), float).reshape(-1, 3)
     jitter = float(sim.get("target_jitter", 0.0))
     region = np.asarray(sim["target_region"], float) if sim.get("target_source") == "region" else None
+    space = None
+    if sim.get("target_source") == "space":
+        cfg = SimConfig.from_dict({k: sim[k] for k in SPACE_KEYS if k in sim})  # defaults where not recorded
+        space = (cfg.target_azimuth_deg, cfg.target_distance, cfg.target_height)
     status = []
     for ep in episodes:
         offsets = np.abs(train - ep.target)
@@ -140,7 +147,8 @@ def heldout_status(policy: Policy, episodes: list[EvalEpisode]) -> HeldoutStatus
         elif missing:
             status.append(UNKNOWN)
         elif (jitter > 0 and len(train) and np.any(np.all(offsets <= jitter / 2, axis=1))) or (
-                region is not None and np.all((ep.target >= region[:, 0]) & (ep.target <= region[:, 1]))):
+                region is not None and np.all((ep.target >= region[:, 0]) & (ep.target <= region[:, 1]))) or (
+                space is not None and bool(in_space(ep.target, *space)[0])):
             status.append(IN_REGION)
         else:
             status.append(NEVER_SEEN)

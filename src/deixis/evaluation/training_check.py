@@ -19,6 +19,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from deixis.dataset.selections import TEST_SPLITS
 from deixis.errors import DeixisError
 from deixis.evaluation.protocol import Policy, episodes_from_clips, run_policy
 from deixis.experiments import Experiment
@@ -94,9 +95,9 @@ VALIDATION_SPLIT = "val"
 
 def validation_clips(exp: Experiment, split: str = VALIDATION_SPLIT) -> list[MotionClip] | None:
     """The experiment dataset's validation movements (None for demo clips or a dataset without the split)."""
-    if split == "test":
-        raise DeixisError("the trainer's check never looks at the test split; validate on 'val' (the test split "
-                          "stays held out for `deixis evaluate`)")
+    if split in TEST_SPLITS:
+        raise DeixisError(f"the trainer's check never looks at the {split} split; validate on 'val' or 'val360' "
+                          f"(train.eval_split; {split} stays held out for `deixis evaluate`)")
     if exp.data.source != "dataset":
         return None
     from deixis.default_data import open_dataset

@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 
 import yaml
 
+from deixis.dataset.selections import TEST_SPLITS
 from deixis.errors import DeixisError, FormatError
 from deixis.ranges import Range, at_least, check_choice, check_layers, check_ranges, check_value
 from deixis.rl.amp import AMPConfig
@@ -46,8 +47,9 @@ class TrainConfig:
     update_threads: int = 0         # torch threads for the PPO / AMP update, when MuJoCo idles (0 = all CPUs)
     eval_episodes: int = 16         # deterministic evaluation at the end of training
     eval_every: int = 0             # also every this many iterations (0 = only at the end)
+    eval_split: str = "val"         # the held-out selection the periodic check looks at (val360 over the whole space)
 
-    # Valid values (deixis.ranges); every field here is a whole number.
+    # Valid values (deixis.ranges) of the whole-number fields.
     RANGES: ClassVar[dict[str, Range]] = {
         "num_envs": at_least(1), "steps_per_iteration": at_least(1), "total_samples": at_least(1),
         "checkpoint_every": at_least(1), "seed": at_least(0), "torch_threads": at_least(1),
@@ -119,6 +121,9 @@ class Experiment:
             check_ranges(self.train, TrainConfig.RANGES, "train")
             check_ranges(self.ppo, PPOConfig.RANGES, "ppo")
             check_ranges(self.amp, AMPConfig.RANGES, "amp")
+            if self.train.eval_split in TEST_SPLITS:
+                raise DeixisError(f"train.eval_split is {self.train.eval_split!r}, a test split that only `deixis "
+                                  "evaluate` may look at; check training on 'val' or 'val360'")
             for section, config in (("ppo", self.ppo), ("amp", self.amp)):
                 check_choice(f"{section}.activation", config.activation, config.ACTIVATIONS)
             for name, value in (("ppo.actor_hidden", self.ppo.actor_hidden), ("ppo.critic_hidden", self.ppo.critic_hidden),

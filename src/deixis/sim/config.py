@@ -17,8 +17,8 @@ from deixis.pointing import REWARD_VARIANTS, RULES
 from deixis.ranges import Range, at_least, check_choice, check_ranges, fraction, non_negative, positive
 
 MODES = ("deepmimic", "amp", "task")
-TARGET_SOURCES = ("clip", "region")
-HAND_CHOICES = ("clip", "right", "left", "random")
+TARGET_SOURCES = ("clip", "region", "space")
+HAND_CHOICES = ("clip", "right", "left", "random", "side")
 CONTEXT_MODES = ("separation", "clutter")
 MAX_CONTEXT_OBJECTS = 16
 
@@ -60,12 +60,25 @@ class SimConfig:
     pointing_variant: str = "paper"
     pointing_rule: str = "forearm"
     # ----- goal -----------------------------------------------------------------------------------
-    target_source: str = "clip"  # "clip": the clip's Target; "region": uniform in target_region
-    # Box in the character's starting heading frame (x, y relative to the root; z above the floor), metres.
+    # "clip": the clip's Target; "region": uniform in target_region; "space": anywhere around the character
+    # (deixis.sim.goals): a fraction clip_target_fraction of the envs with a reference take their clip's
+    # target, the others one drawn in target_azimuth_deg x target_distance x target_height.
+    target_source: str = "clip"
+    # Box in the world frame around the origin, where every episode starts (x ahead, y left; z above the floor), m.
     target_region: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] = (
         (0.6, 2.5), (-1.5, 1.5), (0.5, 2.2))
+    # The "space" source: azimuth (degrees, 0 = +x ahead, 90 = left) uniform, horizontal distance from the
+    # origin (m) log-uniform (near targets change direction fastest), height above the floor (m) uniform.
+    target_azimuth_deg: tuple[float, float] = (-180.0, 180.0)
+    target_distance: tuple[float, float] = (0.4, 6.0)
+    target_height: tuple[float, float] = (0.0, 3.0)
+    clip_target_fraction: float = 0.5
     target_jitter: float = 0.0  # side of a cube (m) the target is jittered in, uniformly (0.2 in Deichler 2023)
-    hand: str = "clip"  # "clip" (the clip's pointing hand), "right", "left" or "random"
+    # "clip" (the clip's pointing hand), "right", "left", "random" or "side": the clip's hand for a clip's target,
+    # otherwise the hand on the target's side (+y = left), except a fraction cross_hand_fraction of the other hand
+    # (0.2: how often our recordings point across the body).
+    hand: str = "clip"
+    cross_hand_fraction: float = 0.2
     # ----- context: distractors around the target, and the legibility reward (all off by default) ---------
     # K distractor objects drawn per episode around the target; each adds 4 numbers to the observation (its
     # position relative to the root in the heading frame, and a mask bit), under the layout name "context".
@@ -95,6 +108,7 @@ class SimConfig:
         "com_scale": non_negative(), "target_jitter": non_negative(), "amp_frames": at_least(1),
         "context_objects": Range(0.0, float(MAX_CONTEXT_OBJECTS), integer=True),
         "context_clutter_half_size": positive(), "w_legibility": non_negative(),
+        "clip_target_fraction": fraction(), "cross_hand_fraction": fraction(),
     }
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
         "mode": MODES, "target_source": TARGET_SOURCES, "hand": HAND_CHOICES, "pointing_variant": REWARD_VARIANTS,
@@ -116,6 +130,15 @@ class SimConfig:
             raise DeixisError(f"sim.target_region must be three [low, high] pairs of finite numbers (m) for x, y, z, "
                               f"low <= high, got {region!r}")
         object.__setattr__(self, "target_region", tuple(tuple(float(v) for v in r) for r in region))
+        for name, low, high in (("target_azimuth_deg", -180.0, 180.0), ("target_distance", 0.0, math.inf),
+                                ("target_height", 0.0, math.inf)):
+            pair = getattr(self, name)
+            if (not isinstance(pair, (list, tuple)) or len(pair) != 2
+                    or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in pair)
+                    or not low <= pair[0] <= pair[1] <= high or (name == "target_distance" and pair[0] <= 0)):
+                raise DeixisError(f"sim.{name} must be a [low, high] pair of finite numbers with {low:g} "
+                                  f"{'<' if name == 'target_distance' else '<='} low <= high <= {high:g}, got {pair!r}")
+            object.__setattr__(self, name, (float(pair[0]), float(pair[1])))
         seps = self.context_separation_deg
         if (not isinstance(seps, (list, tuple)) or not seps
                 or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)

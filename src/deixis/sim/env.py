@@ -26,6 +26,7 @@ from deixis.motion.clip import MotionClip
 from deixis.sim import rewards as rw
 from deixis.sim.amp import AMP_FEATURE_DIM, KEY_BODY_INDICES, amp_features
 from deixis.sim.config import SimConfig
+from deixis.sim.goals import sample_space_targets, side_hands
 from deixis.sim.observations import (context_observation, end_effector_positions, goal_observation,
                                      joint_rotations, joint_velocity_vector, observation_dim, observation_layout,
                                      state_observation)
@@ -397,16 +398,24 @@ class PointingVecEnv(VectorEnv):
         source = clip.copy()
         if ref is not None and cfg.target_source == "clip":  # envs without a reference borrow a random clip's
             source[source < 0] = rng.integers(len(ref), size=int((source < 0).sum()))
+        from_clip = np.zeros(n, dtype=bool)  # which envs took their clip's own target
         if "target" in options:
             target = _broadcast_rows(np.asarray(options["target"], float), n, 3)
         else:
-            (x0, x1), (y0, y1), (z0, z1) = cfg.target_region
-            target = rng.uniform([x0, y0, z0], [x1, y1, z1], size=(n, 3))
-            if cfg.target_source == "clip" and ref is not None:
-                from_clip = ref.has_target[source]
+            if cfg.target_source == "space":  # only envs with a reference may take their clip's target
+                target = sample_space_targets(rng, n, cfg.target_azimuth_deg, cfg.target_distance, cfg.target_height)
+                if ref is not None:
+                    from_clip = ref.has_target[source] & (clip >= 0) & (rng.random(n) < cfg.clip_target_fraction)
+            else:
+                (x0, x1), (y0, y1), (z0, z1) = cfg.target_region
+                target = rng.uniform([x0, y0, z0], [x1, y1, z1], size=(n, 3))
+                if cfg.target_source == "clip" and ref is not None:
+                    from_clip = ref.has_target[source]
+            if from_clip.any():
                 target[from_clip] = ref.targets[source[from_clip]]
-            if cfg.target_jitter > 0:
-                target += rng.uniform(-0.5, 0.5, size=(n, 3)) * cfg.target_jitter
+            if cfg.target_jitter > 0:  # every target, except the space source's own draws
+                jitter = rng.uniform(-0.5, 0.5, size=(n, 3)) * cfg.target_jitter
+                target += jitter if cfg.target_source != "space" else jitter * from_clip[:, None]
         if "hand" in options:
             names = _broadcast_rows(np.asarray(options["hand"], dtype=object), n)
             if any(h not in HANDS for h in names):
@@ -414,6 +423,13 @@ class PointingVecEnv(VectorEnv):
             hand = np.array([HANDS.index(h) for h in names])
         elif cfg.hand in HANDS:
             hand = np.full(n, HANDS.index(cfg.hand))
+        elif cfg.hand == "side":
+            hand = side_hands(target)
+            cross = rng.random(n) < cfg.cross_hand_fraction
+            hand = np.where(cross, 1 - hand, hand)
+            if ref is not None and "target" not in options:  # a clip's own target keeps the clip's hand
+                clip_hand = np.where(from_clip, ref.hand[np.maximum(source, 0)], -1)
+                hand = np.where(clip_hand >= 0, clip_hand, hand)
         else:
             hand = rng.integers(len(HANDS), size=n)
             if cfg.hand == "clip" and ref is not None:

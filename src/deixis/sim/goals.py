@@ -1,0 +1,44 @@
+"""Goals drawn anywhere around the character: the ``space`` target source and the ``side`` hand rule.
+
+A space is azimuth x horizontal distance x height around the origin, where every episode starts. Azimuth 0
+is straight ahead (+x), 90 degrees the character's left (+y), the same convention as ``deixis sweep``.
+Distances are drawn log-uniform, because the direction to a near target changes fastest as it moves, and
+heights uniform above the floor.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deixis.body import HANDS
+
+#: A target this far (m) to the left of the character (+y) is pointed at with the left hand by the side rule.
+SIDE_MARGIN_M = 0.05
+
+
+def sample_space_targets(rng: np.random.Generator, n: int, azimuth_deg: tuple[float, float],
+                         distance: tuple[float, float], height: tuple[float, float]) -> np.ndarray:
+    """(n, 3) world targets, uniform in azimuth and height and log-uniform in horizontal distance."""
+    az = np.radians(rng.uniform(azimuth_deg[0], azimuth_deg[1], size=n))
+    dist = np.exp(rng.uniform(np.log(distance[0]), np.log(distance[1]), size=n))
+    z = rng.uniform(height[0], height[1], size=n)
+    return np.stack([dist * np.cos(az), dist * np.sin(az), z], axis=1)
+
+
+def in_space(points: np.ndarray, azimuth_deg: tuple[float, float], distance: tuple[float, float],
+             height: tuple[float, float]) -> np.ndarray:
+    """(n,) whether each world point (n, 3) lies in the space (the boundaries included)."""
+    p = np.atleast_2d(np.asarray(points, float))
+    az = np.degrees(np.arctan2(p[:, 1], p[:, 0]))
+    dist = np.hypot(p[:, 0], p[:, 1])
+    return ((az >= azimuth_deg[0]) & (az <= azimuth_deg[1]) & (dist >= distance[0]) & (dist <= distance[1])
+            & (p[:, 2] >= height[0]) & (p[:, 2] <= height[1]))
+
+
+def side_hands(targets: np.ndarray) -> np.ndarray:
+    """(n,) hand indices into ``HANDS``: the hand on each target's side (left for +y beyond the margin)."""
+    left = np.asarray(targets, float)[:, 1] > SIDE_MARGIN_M
+    return np.where(left, HANDS.index("left"), HANDS.index("right"))
+
+
+__all__ = ["sample_space_targets", "in_space", "side_hands", "SIDE_MARGIN_M"]
