@@ -70,11 +70,17 @@ class PolicyResult:
     summary: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
-def reference_reward_curve(clip: MotionClip, hand: str, target: np.ndarray, dt: float) -> np.ndarray:
-    """Pointing reward (paper variant, forearm rule) of a recorded clip sampled every ``dt`` seconds."""
+def policy_rule(policy: Policy) -> str:
+    """The pointing rule a policy was trained with (``deixis.pointing.RULES``; files before rules: forearm)."""
+    return policy.sim_config.get("pointing_rule", "forearm")
+
+
+def reference_reward_curve(clip: MotionClip, hand: str, target: np.ndarray, dt: float,
+                           rule: str = "forearm") -> np.ndarray:
+    """Pointing reward (paper variant; the forearm rule unless given) of a recorded clip sampled every ``dt`` s."""
     times = np.arange(int(np.floor(clip.duration / dt + 1e-9)) + 1) * dt
     pose = humanoid().fk(*clip.sample(times))
-    return pointing_reward(pose_pointing_angle(pose, hand, target))
+    return pointing_reward(pose_pointing_angle(pose, hand, target, rule))
 
 
 def heldout_episodes(ds: Dataset, selection: str = "test", dt: float = 1.0 / CONTROL_HZ) -> list[EvalEpisode]:
@@ -168,23 +174,32 @@ def check_heldout(policy: Policy, episodes: list[EvalEpisode], allow_train_targe
     return status
 
 
-def ground_truth_result(episodes: list[EvalEpisode], horizon: str, dt: float = 1.0 / CONTROL_HZ) -> PolicyResult:
+def ground_truth_name(rule: str = "forearm") -> str:
+    """The ground truth's row: "ground truth" under the paper's forearm rule, the rule named otherwise."""
+    return GROUND_TRUTH if rule == "forearm" else f"{GROUND_TRUTH} ({rule.replace('_', '-')} rule)"
+
+
+def ground_truth_result(episodes: list[EvalEpisode], horizon: str, dt: float = 1.0 / CONTROL_HZ,
+                        rule: str = "forearm") -> PolicyResult:
+    """The recorded movements through the same metrics, their pointing reward under ``rule``. The horizon is
+    the same for every rule: the forearm reward's peak, the paper's."""
     curves, per_episode = [], []
     for ep in episodes:
-        curve = reference_reward_curve(ep.reference, ep.hand, ep.target, dt)[: ep.steps(horizon, dt) + 1]
+        curve = reference_reward_curve(ep.reference, ep.hand, ep.target, dt, rule)[: ep.steps(horizon, dt) + 1]
         curves.append(curve)
         per_episode.append({**curve_metrics(curve, dt), "fell": 0.0, "imitation_error_m": 0.0,
-                            **reference_angles(ep, len(curve), dt)})
-    return PolicyResult(GROUND_TRUTH, curves, per_episode, _summary(per_episode))
+                            **reference_angles(ep, len(curve), dt, rule)})
+    return PolicyResult(ground_truth_name(rule), curves, per_episode, _summary(per_episode))
 
 
-def reference_angles(ep: EvalEpisode, n: int, dt: float) -> dict[str, float]:
-    """The recorded movement's angles (degrees) at its best moment under the forearm rule (the paper's)."""
+def reference_angles(ep: EvalEpisode, n: int, dt: float, rule: str = "forearm") -> dict[str, float]:
+    """The recorded movement's angles (degrees) at its best moment under ``rule`` (the paper's forearm rule
+    unless given): ``angle_deg`` under that rule, and every rule's angle at that moment."""
     pose = humanoid().fk(*ep.reference.sample(np.arange(n) * dt))
-    angles = {rule: pose_pointing_angle(pose, ep.hand, ep.target, rule) for rule in RULES}
-    best = int(np.argmin(angles["forearm"]))
-    return {"angle_deg": float(np.degrees(angles["forearm"][best])),
-            **{f"angle_{rule}_deg": float(np.degrees(a[best])) for rule, a in angles.items()}}
+    angles = {r: pose_pointing_angle(pose, ep.hand, ep.target, r) for r in RULES}
+    best = int(np.argmin(angles[rule]))
+    return {"angle_deg": float(np.degrees(angles[rule][best])),
+            **{f"angle_{r}_deg": float(np.degrees(a[best])) for r, a in angles.items()}}
 
 
 def _summary(per_episode: list[dict[str, float]]) -> dict[str, dict[str, float]]:
@@ -297,7 +312,7 @@ def run_policy(policy: Policy, episodes: list[EvalEpisode], horizon: str = DEFAU
         curves.append(curve)
         per_episode.append({**curve_metrics(curve, roll.dt), "fell": float(roll.fell[i]),
                             "imitation_error_m": float(error),
-                            **best_moment_angles(roll, i, live, policy.sim_config.get("pointing_rule", "forearm"))})
+                            **best_moment_angles(roll, i, live, policy_rule(policy))})
     return PolicyResult(policy.name, curves, per_episode, _summary(per_episode))
 
 

@@ -23,54 +23,66 @@ def _fmt(mean: float, sd: float, keys: tuple[str, ...]) -> str:
     return f"{mean:.{digits}f} ± {sd:.{digits}f}"
 
 
+def _rule_cell(rule: str) -> str:
+    return rule.replace("_", "-")
+
+
 def markdown_table(results: dict[str, dict], keys: tuple[str, ...], paper: dict, title: str, note: str,
-                   targets: dict[str, str] | None = None) -> str:
+                   targets: dict[str, str] | None = None, rules: dict[str, str] | None = None) -> str:
     """One row per policy (ours), the ground truth, then the paper's rows, each cell ``mean ± sd``; the
-    "targets" column says what each policy's training record knows of the evaluation targets."""
-    targets = targets or {}
-    lines = [f"**{title}**", "", "| model | source | targets | " + " | ".join(COLUMN_TITLES[k] for k in keys) + " |",
-             "|---|---|---|" + "---|" * len(keys)]
+    "targets" column says what each policy's training record knows of the evaluation targets, the "rule"
+    column which pointing rule the row's reward measures (a policy's own; the paper's is the forearm rule)."""
+    targets, rules = targets or {}, rules or {}
+    lines = [f"**{title}**", "",
+             "| model | source | rule | targets | " + " | ".join(COLUMN_TITLES[k] for k in keys) + " |",
+             "|---|---|---|---|" + "---|" * len(keys)]
     for name, entry in results.items():
-        source = "ours (recorded motion)" if name == GROUND_TRUTH else "ours"
+        source = "ours (recorded motion)" if name.startswith(GROUND_TRUTH) else "ours"
         cells = [_fmt(entry[k]["mean"], entry[k]["sd"], keys) if k in entry else "–" for k in keys]
-        lines.append(f"| {name} | {source} | {targets.get(name, '–')} | " + " | ".join(cells) + " |")
+        rule = _rule_cell(rules.get(name, "forearm"))
+        lines.append(f"| {name} | {source} | {rule} | {targets.get(name, '–')} | " + " | ".join(cells) + " |")
     for name, row in paper.items():
         cells = [_fmt(*row[k], keys) for k in keys]
-        lines.append(f"| {name} | paper | held out | " + " | ".join(cells) + " |")
+        lines.append(f"| {name} | paper | forearm | held out | " + " | ".join(cells) + " |")
     lines += ["", note]
     return "\n".join(lines) + "\n"
 
 
 def write_tables(results: dict[str, dict], out_dir: Path, synthetic: bool, horizon: str,
-                 heldout: dict[str, dict] | None = None, selection: str = "test") -> dict[str, Path]:
+                 heldout: dict[str, dict] | None = None, selection: str = "test",
+                 rules: dict[str, str] | None = None) -> dict[str, Path]:
     """Write tables.md, tables.csv and results.json; return their paths. ``heldout`` maps a policy's row name
-    to its held-out status (``HeldoutStatus.to_dict()``): what its training saw of the evaluation targets."""
+    to its held-out status (``HeldoutStatus.to_dict()``): what its training saw of the evaluation targets;
+    ``rules`` each row to the pointing rule its reward measures (forearm where not given)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     heldout = heldout or {}
+    rules = {name: (rules or {}).get(name, "forearm") for name in results}
     provenance = ("Our rows come from the SYNTHETIC dataset (not the paper's recordings); "
                   if synthetic else "Our rows come from imported recordings; ")
     note = (f"{provenance}mean ± sd over the {selection!r} episodes, horizon = {horizon}; the recorded movements are "
             "held out from every policy's training, and \"targets\" says whether each policy's training ever sampled "
             "the evaluation targets. The paper's rows are copied from its Tables III and IV.")
-    targets = {GROUND_TRUTH: "recorded", **{name: h["status"] for name, h in heldout.items()}}
-    md = (markdown_table(results, PRECISION_KEYS, PAPER_TABLE_III, "Table III: pointing rewards", note, targets) + "\n"
+    targets = {**{name: "recorded" for name in results if name.startswith(GROUND_TRUTH)},
+               **{name: h["status"] for name, h in heldout.items()}}
+    md = (markdown_table(results, PRECISION_KEYS, PAPER_TABLE_III, "Table III: pointing rewards", note, targets,
+                         rules) + "\n"
           + markdown_table(results, SMOOTHNESS_KEYS, PAPER_TABLE_IV, "Table IV: motion smoothness (lower is smoother)",
-                           note, targets))
+                           note, targets, rules))
     paths = {"markdown": out_dir / "tables.md", "csv": out_dir / "tables.csv", "json": out_dir / "results.json"}
     write_text_atomic(paths["markdown"], md)
     buf = io.StringIO()
     writer = csv.writer(buf)
     keys = PRECISION_KEYS + SMOOTHNESS_KEYS
-    writer.writerow(["model", "source", "targets"] + [f"{k}_{s}" for k in keys for s in ("mean", "sd")])
+    writer.writerow(["model", "source", "rule", "targets"] + [f"{k}_{s}" for k in keys for s in ("mean", "sd")])
     for name, entry in results.items():
-        writer.writerow([name, "ours", targets.get(name, "")]
+        writer.writerow([name, "ours", rules[name], targets.get(name, "")]
                         + [entry.get(k, {}).get(s, "") for k in keys for s in ("mean", "sd")])
     for name in PAPER_TABLE_III:
         row = {**PAPER_TABLE_III[name], **PAPER_TABLE_IV[name]}
-        writer.writerow([name, "paper", "held out"] + [v for k in keys for v in row[k]])
+        writer.writerow([name, "paper", "forearm", "held out"] + [v for k in keys for v in row[k]])
     write_text_atomic(paths["csv"], buf.getvalue())
     payload = {"synthetic_data": synthetic, "selection": selection, "horizon": horizon, "results": results,
-               "heldout": heldout,
+               "rules": rules, "heldout": heldout,
                "paper": {name: {k: {"mean": v[0], "sd": v[1]} for k, v in {**PAPER_TABLE_III[name], **PAPER_TABLE_IV[name]}.items()}
                          for name in PAPER_TABLE_III}}
     write_text_atomic(paths["json"], json.dumps(payload, indent=2) + "\n")
@@ -102,7 +114,8 @@ def quadrant_markdown(results: dict[str, dict], selection: str) -> str:
             lines.append(f"| {quad} | {n} | " + " | ".join(cells) + " |")
         lines.append("")
     lines.append("Angles in degrees at each episode's best moment (the step of the smallest angle under the "
-                 "policy's own pointing rule; the ground truth's under the forearm rule); style distance: the mean "
+                 "policy's own pointing rule; each ground-truth row's under the rule it names, the forearm rule unless "
+                 "named); style distance: the mean "
                  "key-body distance to the recorded movement.")
     return "\n".join(lines) + "\n"
 
@@ -127,7 +140,8 @@ def plot_reward_curves(curves: dict[str, list[np.ndarray]], labels: list[str], d
         ax = axes[i, 0]
         for name, per_clip in curves.items():
             r = per_clip[i]
-            style = {"color": "black", "linewidth": 2.2, "linestyle": "--"} if name == GROUND_TRUTH else {"linewidth": 1.4}
+            style = ({"color": "black" if name == GROUND_TRUTH else "dimgray", "linewidth": 2.2, "linestyle": "--"}
+                     if name.startswith(GROUND_TRUTH) else {"linewidth": 1.4})
             ax.plot(np.arange(len(r)) * dt, r, label=name, **style)
         ax.set_title(f"Clip {i + 1}: {labels[i]}", fontsize=9)
         ax.set_ylabel(f"pointing reward r_pt ({variant})")

@@ -15,7 +15,9 @@ from deixis.evaluation.protocol import (
     Policy,
     PolicyResult,
     check_heldout,
+    ground_truth_name,
     ground_truth_result,
+    policy_rule,
     heldout_episodes,
     run_policy,
     space_summary,
@@ -27,7 +29,7 @@ from deixis.evaluation.report import plot_reward_curves, write_quadrant_table, w
 @dataclass
 class Evaluation:
     episodes: list[EvalEpisode]
-    results: list[PolicyResult]  # ground truth first
+    results: list[PolicyResult]  # the ground truth first (one row per rule), then the policies
     paths: dict[str, Path]
     heldout: dict[str, HeldoutStatus]  # per policy row: what its training saw of the evaluation targets
 
@@ -53,7 +55,9 @@ def evaluate(policies: list[Policy], ds: Dataset, out_dir: Path, horizon: str = 
     names = row_names(policies)
     # refuse before spending any time
     heldout = {name: check_heldout(policy, episodes, allow_train_targets) for policy, name in zip(policies, names)}
-    results = [ground_truth_result(episodes, horizon)]
+    # the recordings under the paper's forearm rule, and under each other rule a policy was trained with
+    rules = ["forearm"] + sorted({policy_rule(p) for p in policies} - {"forearm"})
+    results = [ground_truth_result(episodes, horizon, rule=rule) for rule in rules]
     for policy, name in zip(policies, names):
         if progress:
             progress(f"evaluating {name} on {len(episodes)} held-out targets ({heldout[name].label()})")
@@ -66,8 +70,11 @@ def evaluate(policies: list[Policy], ds: Dataset, out_dir: Path, horizon: str = 
     if per_quadrant:
         for r in results:
             r.summary.update(space_summary(r.per_episode, episodes))
+    row_rules = {ground_truth_name(rule): rule for rule in rules}
+    row_rules.update({name: policy_rule(policy) for policy, name in zip(policies, names)})
     paths = write_tables({r.name: r.summary for r in results}, out_dir, synthetic=ds.synthetic, horizon=horizon,
-                         heldout={name: status.to_dict() for name, status in heldout.items()}, selection=selection)
+                         heldout={name: status.to_dict() for name, status in heldout.items()}, selection=selection,
+                         rules=row_rules)
     if per_quadrant:
         write_quadrant_table({r.name: r.summary for r in results}, paths["markdown"], selection)
     curves = {r.name: r.curves for r in results}
