@@ -21,3 +21,19 @@ def synthetic_dataset(tmp_path_factory):
 
     root = tmp_path_factory.getbasetemp() / "synthetic-seed0"
     return Dataset.open(root) if (root / "dataset.json").is_file() else generate_dataset(root, seed=0, progress=False)
+
+
+@pytest.fixture(scope="session")
+def eye_rule_policy(tmp_path_factory):
+    """A copy of bundled dm32 whose file says it trained under the eye-fingertip rule. The rule changes only the
+    reward, not the observations, so the copy runs as dm32 does; what it shows is which rule it is measured,
+    labelled and drawn under."""
+    import torch
+
+    from deixis.rl.policy import bundled_folder
+
+    state = torch.load(bundled_folder() / "dm32.pt", map_location="cpu", weights_only=True)
+    state["meta"]["sim_config"]["pointing_rule"] = "eye_fingertip"
+    path = tmp_path_factory.mktemp("eye-rule") / "dm32-eye.pt"
+    torch.save(state, path)
+    return path

@@ -1,8 +1,10 @@
-"""The evaluate, point and render commands on a small policy file written here (an untrained actor whose
-first action is the rest pose, plus one whose bias raises the right arm forward)."""
+"""The evaluate, point and render commands (and the demo's videos) on a small policy file written here (an
+untrained actor whose first action is the rest pose, plus one whose bias raises the right arm forward), what
+they say under each pointing rule, and the default policy."""
 
 import dataclasses
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -46,8 +48,11 @@ def test_point_reports_the_precision_of_an_arm_raised_at_the_target(policies, ca
     assert main(["point", "--policy", str(raise_arm), "--target", "3.0", "-0.18", "1.37", "--hand", "right",
                  "--json", "--duration", "1.5"]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert result["hand"] == "right" and not result["fell"]
+    assert result["hand"] == "right" and not result["fell"] and result["pointing_rule"] == "forearm"
     assert result["angle_deg_at_best"] < 15 and result["r_max"] > 0.55
+    assert main(["point", "--policy", str(raise_arm), "--target", "3.0", "-0.18", "1.37", "--duration", "0.5"]) == 0
+    text = capsys.readouterr().out
+    assert "pointing rule: forearm (the ray elbow -> wrist)" in text and "forearm-target angle there = " in text
     assert main(["point", "--policy", str(raise_arm), "--target", "0", "0", "1"]) == 2  # inside the body
     assert "at least 0.3 m away" in capsys.readouterr().err
 
@@ -82,27 +87,94 @@ def test_two_policies_of_one_experiment_get_rows_of_their_own(policies, syntheti
 
 
 def test_render_writes_a_video_and_a_strip(policies, tmp_path):
-    pytest.importorskip("imageio_ffmpeg")
+    need_offscreen_gl()
     _, raise_arm = policies
     video, strip = tmp_path / "v.mp4", tmp_path / "s.png"
-    try:
-        from deixis.render import MotionRenderer
-
-        MotionRenderer(64, 48).close()
-    except Exception as err:  # no OpenGL on this machine: nothing to render with
-        pytest.skip(f"no offscreen OpenGL: {err}")
     assert main(["render", str(raise_arm), "--target", "2", "-0.5", "1.4", "--out", str(video), "--strip", str(strip),
                  "--size", "160", "120", "--duration", "0.5"]) == 0
     assert video.stat().st_size > 1000 and strip.stat().st_size > 1000
     assert main(["render", str(raise_arm), "--target", "2", "-0.5", "1.4", "--out", str(tmp_path / "v.avi")]) == 2
 
 
-def test_point_defaults_to_the_bundled_policy_with_the_best_heldout_summary():
-    from importlib import resources
+def test_point_names_the_eye_fingertip_rule_of_a_policy_trained_under_it(eye_rule_policy, capsys):
+    target = ["--target", "2.0", "-0.9", "1.45", "--duration", "0.5"]
+    assert main(["point", "--policy", str(eye_rule_policy), *target]) == 0
+    text = capsys.readouterr().out
+    assert "pointing rule: eye-fingertip (the ray eye -> fingertip)" in text
+    assert "eye-fingertip-target angle there = " in text and "forearm" not in text
+    assert main(["point", "--policy", str(eye_rule_policy), *target, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["pointing_rule"] == "eye_fingertip"
 
-    from deixis.rl.policy import default_policy_name
-    from deixis.rl.policy import bundled_policies
 
-    folder = resources.files("deixis").joinpath("policies")
-    best = {n: json.loads(folder.joinpath(f"{n}.json").read_text())["heldout_r_max"][0] for n in bundled_policies()}
-    assert default_policy_name() == max(best, key=best.get)
+def bundle(folder, monkeypatch, anywhere=None):
+    """Make ``folder`` the bundled policies' folder, with copies of dm4 and dm32 (policy and summary) and, given
+    a policy file ``anywhere``, that as anywhere.pt with dm4's summary: worse than dm32's, so that only its
+    name can make it the default."""
+    from deixis.rl import policy as policy_module
+
+    real = policy_module.bundled_folder()
+    folder.mkdir()
+    for name in ("dm4", "dm32"):
+        for ext in (".pt", ".json"):
+            shutil.copy(real / f"{name}{ext}", folder / f"{name}{ext}")
+    if anywhere is not None:
+        shutil.copy(anywhere, folder / "anywhere.pt")
+        shutil.copy(real / "dm4.json", folder / "anywhere.json")
+    monkeypatch.setattr(policy_module, "bundled_folder", lambda: folder)
+
+
+def test_the_default_policy_is_anywhere_when_bundled_else_the_best_heldout_summary(tmp_path, monkeypatch):
+    from deixis.rl.policy import DEFAULT_POLICY, bundled_folder, bundled_policies, default_policy_name
+
+    real = bundled_folder()
+    best = {n: json.loads((real / f"{n}.json").read_text())["heldout_r_max"][0] for n in bundled_policies()}
+    assert default_policy_name() == (DEFAULT_POLICY if DEFAULT_POLICY in best else max(best, key=best.get))
+    bundle(tmp_path / "without", monkeypatch)
+    assert default_policy_name() == "dm32"
+    bundle(tmp_path / "with", monkeypatch, anywhere=real / "dm4.pt")
+    assert DEFAULT_POLICY == "anywhere" and default_policy_name() == "anywhere"
+
+
+def test_every_policy_help_names_the_default():
+    from deixis.commands import POLICY_HELP
+    from deixis.rl.policy import DEFAULT_POLICY
+
+    assert f"default: {DEFAULT_POLICY}" in POLICY_HELP
+
+
+def need_offscreen_gl() -> None:
+    pytest.importorskip("imageio_ffmpeg")
+    try:
+        from deixis.render import MotionRenderer
+
+        MotionRenderer(64, 48).close()
+    except Exception as err:  # no OpenGL on this machine: nothing to render with
+        pytest.skip(f"no offscreen OpenGL: {err}")
+
+
+def test_render_without_a_policy_renders_the_default_under_its_rule(eye_rule_policy, tmp_path, monkeypatch, capsys):
+    need_offscreen_gl()
+    bundle(tmp_path / "bundled", monkeypatch, anywhere=eye_rule_policy)
+    video = tmp_path / "v.gif"
+    assert main(["render", "--target", "-1.5", "-1.0", "1.2", "--out", str(video), "--size", "64", "48",
+                 "--duration", "0.4"]) == 0
+    assert video.stat().st_size > 1000
+    out = capsys.readouterr().out  # anywhere.pt is the eye-rule copy of dm32: the default, under its own rule
+    assert "frames of dm32" in out and "eye-fingertip-target angle there" in out
+
+
+def test_demo_videos_show_the_front_and_the_back_target(eye_rule_policy, tmp_path, capsys):
+    need_offscreen_gl()
+    from deixis.commands import demo
+    from deixis.rl.policy import load_policy
+
+    assert demo.BACK_TARGET[0] < 0 and [stem for stem, _, _ in demo.VIDEOS] == ["pointing", "pointing_back"]
+    written = demo.write_videos(load_policy(eye_rule_policy), tmp_path, first_stage=5, stages=6, size=(64, 48),
+                                duration=0.4)
+    names = ["pointing.mp4", "pointing_strip.png", "pointing_back.mp4", "pointing_back_strip.png"]
+    assert [path.name for _, path in written] == names
+    assert all((tmp_path / name).stat().st_size > 500 for name in names)
+    out = capsys.readouterr().out
+    assert "[5/6] video: dm32 pointing at (2.0, -0.9, 1.45), in front" in out
+    assert "[6/6] video: dm32 pointing at (-1.5, -1.0, 1.2), behind, with the right hand" in out
+    assert out.count("best eye-fingertip-target angle") == 2

@@ -55,9 +55,7 @@ def test_set_target_refuses_bad_goals():
 
 def ray_angle(viewer) -> float:
     """Degrees between the drawn pointing ray and the line from its start to the target."""
-    from deixis.serve import forearm_ray
-
-    start, end = forearm_ray(viewer.character, viewer.session.hand, viewer.session.target)
+    start, end = viewer.character.ray(viewer.session.hand, viewer.session.target, viewer.session.rule)
     to_target = viewer.session.target - start
     cos = np.dot(end - start, to_target) / (np.linalg.norm(end - start) * np.linalg.norm(to_target))
     return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
@@ -113,6 +111,18 @@ def test_hand_and_policy_pickers():
         assert "dm32" in viewer.readout_text() and "left hand" in viewer.readout_text()
     finally:
         viewer.stop()
+
+
+def test_readout_names_the_rule_of_the_policy(eye_rule_policy):
+    from deixis.serve import BrowserViewer
+
+    for policy, label in (("amp-fr", "forearm-target angle **"),
+                          (str(eye_rule_policy), "eye-fingertip-target angle **")):
+        viewer = BrowserViewer(policy, port=free_port(), target=FIRST)  # not started: no server, no thread
+        try:
+            assert label in viewer.readout_text()
+        finally:
+            viewer.session.close()
 
 
 def test_serve_runs_for_seconds_and_prints_its_url(capsys):

@@ -1,5 +1,6 @@
 """The interactive viewer: the live session and clip playback that feed the window, the window loop (with a
-stand-in for MuJoCo's window, which needs a display), and the clear error on a headless machine."""
+stand-in for MuJoCo's window, which needs a display), the pointing ray under each rule (shared with the videos
+and the browser viewer), and the clear error on a headless machine."""
 
 import threading
 
@@ -133,15 +134,83 @@ def test_window_loop_draws_target_and_pointing_ray(session, monkeypatch):
     summary = viewer.run_window(session, realtime=False)
     window = windows[0]
     assert window.synced == 3 and summary["frames"] == 3
-    assert window.user_scn.ngeom == 2  # target sphere and forearm ray
+    assert window.user_scn.ngeom == 2  # target sphere and the pointing ray (dm32's: the forearm's)
     assert window.user_scn.geoms[0].type == mujoco.mjtGeom.mjGEOM_SPHERE
     np.testing.assert_allclose(window.user_scn.geoms[0].pos, session.target, atol=1e-6)
     (_, _, status, _), (_, _, keys, actions) = window.texts
     assert session.policy.name in status and "Up / Down" in keys and "next / previous target" in actions
+    assert session.rule == "forearm" and "forearm-target angle" in status
     assert summary["last"]["status"] == status and summary["last"]["fingertip_to_target_m"] > 0
     lookat, distance, azimuth, elevation = viewer.view_camera(
         mujoco_chest(session.qpos), session.target)
     np.testing.assert_allclose(window.cam.lookat, lookat, atol=0.05)  # aimed at the character and the target
+
+
+def raised_arm_data(hand="right"):
+    """MuJoCo data (and the deixis Pose) of the rest pose with ``hand``'s arm raised forward and bent a little,
+    so that the forearm and the eye-fingertip line point different ways."""
+    h = humanoid()
+    joints = h.rest_pose()
+    joints[h.joint(f"{hand}_shoulder_y")] = -1.2
+    joints[h.joint(f"{hand}_elbow")] = 0.5
+    root_pos, root_quat = h.standing_root()
+    data = mujoco.MjData(h.model)
+    data.qpos[:] = h.qpos(root_pos, root_quat, joints)
+    mujoco.mj_kinematics(h.model, data)
+    return data, h.fk(root_pos, root_quat, joints)
+
+
+@pytest.mark.parametrize("rule", ["forearm", "eye_fingertip"])
+def test_pointing_ray_runs_from_the_rules_tip_along_its_line_as_far_as_the_target(rule):
+    from deixis.pointing import rule_points
+    from deixis.render import pointing_ray, ray_points
+
+    data, pose = raised_arm_data()
+    target = np.array([-1.5, -1.0, 1.2])  # behind: far off the ray, so a wrong line would show
+    origin, tip = ray_points(humanoid().model, data, "right", rule)
+    np.testing.assert_allclose(np.stack([origin, tip]), np.stack(rule_points(pose, "right", rule)), atol=1e-9)
+    start, end = pointing_ray(humanoid().model, data, "right", target, rule)
+    np.testing.assert_allclose(start, tip)
+    along = (tip - origin) / np.linalg.norm(tip - origin)
+    np.testing.assert_allclose((end - start) / np.linalg.norm(end - start), along, atol=1e-9)
+    assert np.linalg.norm(end - start) == pytest.approx(np.linalg.norm(target - tip))
+    other_rule = "forearm" if rule == "eye_fingertip" else "eye_fingertip"
+    other = pointing_ray(humanoid().model, data, "right", target, other_rule)
+    assert np.linalg.norm(other - np.stack([start, end])) > 0.1  # the two rules draw different rays
+    with pytest.raises(ValueError, match="unknown pointing rule"):
+        pointing_ray(humanoid().model, data, "right", target, "nose")
+
+
+def test_window_draws_the_eye_fingertip_ray_and_names_it(eye_rule_policy, monkeypatch):
+    import mujoco.viewer
+
+    from deixis.render import pointing_ray
+
+    monkeypatch.setenv("DISPLAY", ":0")
+    windows = []
+
+    def launch_passive(model, data, **kwargs):
+        windows.append(FakeWindow(model))
+        return windows[0]
+
+    monkeypatch.setattr(mujoco.viewer, "launch_passive", launch_passive)
+    eye = LiveSession(load_policy(eye_rule_policy), [Goal(np.array([2.0, -0.5, 1.4]), "right", "first")])
+    try:
+        assert eye.rule == "eye_fingertip"
+        summary = viewer.run_window(eye, realtime=False)
+        (_, _, status, _), _ = windows[0].texts
+        assert "eye-fingertip-target angle" in status and "forearm" not in status
+        assert summary["last"]["status"] == status
+        data = mujoco.MjData(humanoid().model)
+        data.qpos[:] = eye.qpos
+        mujoco.mj_kinematics(humanoid().model, data)
+        ray = windows[0].user_scn.geoms[1]
+        assert ray.type == mujoco.mjtGeom.mjGEOM_CAPSULE
+        for rule, close in (("eye_fingertip", True), ("forearm", False)):  # the capsule's middle is the ray's
+            middle = pointing_ray(humanoid().model, data, "right", eye.target, rule).mean(axis=0)
+            assert np.allclose(ray.pos, middle, atol=1e-4) == close, rule
+    finally:
+        eye.close()
 
 
 def mujoco_chest(qpos):

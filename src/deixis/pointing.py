@@ -17,6 +17,9 @@ from deixis.transforms import angle_between
 
 REWARD_VARIANTS = ("paper", "normalised")
 RULES = ("forearm", "eye_fingertip")
+#: Each rule's name for people (status lines, printed results), and the two points of its ray.
+RULE_LABELS = {"forearm": "forearm", "eye_fingertip": "eye-fingertip"}
+RULE_RAYS = {"forearm": "elbow -> wrist", "eye_fingertip": "eye -> fingertip"}
 QUADRANTS = tuple(
     f"{fb}_{lr}_{tb}" for tb in ("top", "bottom") for fb in ("front", "back") for lr in ("left", "right")
 )
@@ -39,6 +42,18 @@ def pointing_reward(angle: np.ndarray, variant: str = "paper") -> np.ndarray:
     if variant == "normalised":
         return (np.exp(th) - 1.0) / (np.e - 1.0)
     raise ValueError(f"unknown pointing reward variant {variant!r}; choose one of {REWARD_VARIANTS}")
+
+
+def rule_label(rule: str) -> str:
+    """``rule``'s name for people: "forearm", "eye-fingertip"."""
+    if rule not in RULE_LABELS:
+        raise ValueError(f"unknown pointing rule {rule!r}; choose one of {RULES}")
+    return RULE_LABELS[rule]
+
+
+def angle_label(rule: str) -> str:
+    """What the pointing angle under ``rule`` is called where it is shown: "forearm-target angle", ..."""
+    return f"{rule_label(rule)}-target angle"
 
 
 def rule_points(pose: Pose, hand: str, rule: str = "forearm") -> tuple[np.ndarray, np.ndarray]:

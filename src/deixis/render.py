@@ -1,5 +1,6 @@
 """Offscreen rendering of humanoid motion: videos (MP4, GIF) and PNG strips, with the target drawn as a
-sphere, the forearm's pointing ray, and optionally a translucent "ghost" (e.g. the ground-truth motion)."""
+sphere, the pointing ray under a pointing rule (forearm: elbow -> wrist; eye_fingertip: eye -> fingertip), and
+optionally a translucent "ghost" (e.g. the ground-truth motion)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import numpy as np
 
 from deixis.errors import DeixisError
 from deixis.fileio import atomic_path
+from deixis.pointing import RULES
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 #: Image formats of ``write_strip``, by extension.
@@ -30,24 +32,40 @@ def add_sphere(scene, pos: np.ndarray, radius: float = 0.06, rgba: np.ndarray = 
     scene.ngeom += 1
 
 
-def forearm_ray_end(elbow: np.ndarray, wrist: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Where the forearm's pointing ray (elbow -> wrist, from the wrist on) ends: as far out as the target."""
-    direction = (wrist - elbow) / max(np.linalg.norm(wrist - elbow), 1e-9)
-    return wrist + direction * np.linalg.norm(np.asarray(target, float) - wrist)
+def ray_end(origin: np.ndarray, tip: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Where a pointing ray (origin -> tip, drawn from the tip on) ends: as far out from the tip as the target."""
+    origin, tip = np.asarray(origin, float), np.asarray(tip, float)
+    direction = (tip - origin) / max(np.linalg.norm(tip - origin), 1e-9)
+    return tip + direction * np.linalg.norm(np.asarray(target, float) - tip)
 
 
-def add_pointing_ray(scene, model, data, hand: str, target: np.ndarray) -> None:
-    """Append the forearm's pointing ray (elbow -> wrist, extended as far as the target) to an ``MjvScene``."""
+def ray_points(model, data, hand: str, rule: str = "forearm") -> tuple[np.ndarray, np.ndarray]:
+    """(origin, tip) of ``hand``'s pointing ray under ``rule`` in posed MuJoCo ``data`` (after its kinematics):
+    the elbow and wrist bodies, or the eye and fingertip sites, as ``pointing.rule_points`` reads them."""
+    if rule == "forearm":
+        return (data.xpos[model.body(f"{hand}_elbow").id].copy(), data.xpos[model.body(f"{hand}_wrist").id].copy())
+    if rule == "eye_fingertip":
+        return (data.site_xpos[model.site("eye").id].copy(),
+                data.site_xpos[model.site(f"{hand}_fingertip").id].copy())
+    raise ValueError(f"unknown pointing rule {rule!r}; choose one of {RULES}")
+
+
+def pointing_ray(model, data, hand: str, target: np.ndarray, rule: str = "forearm") -> np.ndarray:
+    """The drawn ray (2, 3): from the tip of ``rule``'s ray, along it, as far out as the target."""
+    origin, tip = ray_points(model, data, hand, rule)
+    return np.stack([tip, ray_end(origin, tip, target)])
+
+
+def add_pointing_ray(scene, model, data, hand: str, target: np.ndarray, rule: str = "forearm") -> None:
+    """Append ``hand``'s pointing ray under ``rule`` (``pointing_ray``) to an ``MjvScene``."""
     import mujoco
 
     if scene.ngeom >= scene.maxgeom:
         return
-    elbow = data.xpos[model.body(f"{hand}_elbow").id]
-    wrist = data.xpos[model.body(f"{hand}_wrist").id]
-    end = forearm_ray_end(elbow, wrist, target)
+    start, end = pointing_ray(model, data, hand, target, rule)
     geom = scene.geoms[scene.ngeom]
     mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), RAY_RGBA)
-    mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.006, np.asarray(wrist, float), np.asarray(end, float))
+    mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.006, start, end)
     scene.ngeom += 1
 
 
@@ -99,8 +117,10 @@ class MotionRenderer:
         self.camera.distance = max(distance, 1.6 * float(np.linalg.norm(target[:2] - lookat[:2])) + 1.5)
 
     def frame(self, qpos: np.ndarray, target: np.ndarray | None = None, ghost_qpos: np.ndarray | None = None,
-              ghost_offset: tuple[float, float, float] = (0.0, 0.0, 0.0), ray_hand: str | None = None) -> np.ndarray:
-        """One RGB image (H, W, 3) of the pose ``qpos`` (35,)."""
+              ghost_offset: tuple[float, float, float] = (0.0, 0.0, 0.0), ray_hand: str | None = None,
+              rule: str = "forearm") -> np.ndarray:
+        """One RGB image (H, W, 3) of the pose ``qpos`` (35,); with ``target`` and ``ray_hand``, that hand's
+        pointing ray under ``rule`` (the policy's own, so that the ray shows what its reward measured)."""
         mj = self._mj
         self.data.qpos[:] = qpos
         mj.mj_kinematics(self.model, self.data)
@@ -117,7 +137,7 @@ class MotionRenderer:
         if target is not None:
             add_sphere(self.renderer.scene, target)
             if ray_hand is not None:
-                add_pointing_ray(self.renderer.scene, self.model, self.data, ray_hand, target)
+                add_pointing_ray(self.renderer.scene, self.model, self.data, ray_hand, target, rule)
         return self.renderer.render().copy()
 
     def frames(self, qpos_seq: np.ndarray, **kwargs) -> list[np.ndarray]:

@@ -21,7 +21,8 @@ import numpy as np
 
 from deixis.errors import DeixisError
 from deixis.evaluation.single import default_hand
-from deixis.render import forearm_ray_end
+from deixis.pointing import angle_label
+from deixis.render import pointing_ray
 from deixis.viewer import Goal, LiveSession
 
 DEFAULT_PORT = 8080
@@ -145,18 +146,14 @@ class Character:
             handle.position = data.geom_xpos[g].copy()
             handle.wxyz = self._quat.copy()
 
-    def body(self, name: str) -> np.ndarray:
-        return self.data.xpos[self.model.body(name).id].copy()
+    def ray(self, hand: str, target: np.ndarray, rule: str = "forearm") -> np.ndarray:
+        """``hand``'s pointing ray under ``rule`` in the pose shown, as MuJoCo's window draws it
+        (``render.pointing_ray``: from the ray's tip, wrist or fingertip, as far out as the target)."""
+        return pointing_ray(self.model, self.data, hand, target, rule)
 
     def set_visible(self, visible: bool) -> None:
         for handle in self.handles:
             handle.visible = visible
-
-
-def forearm_ray(character: Character, hand: str, target: np.ndarray) -> np.ndarray:
-    """The forearm's pointing ray (elbow -> wrist, extended as far as the target), as in MuJoCo's window."""
-    elbow, wrist = character.body(f"{hand}_elbow"), character.body(f"{hand}_wrist")
-    return np.stack([wrist, forearm_ray_end(elbow, wrist, target)])
 
 
 class BrowserViewer:
@@ -283,7 +280,7 @@ class BrowserViewer:
         x, y, z = s.target
         return (f"**{s.policy.name}**, {s.hand} hand, {state}  \n"
                 f"target ({x:.2f}, {y:.2f}, {z:.2f}) m  \n"
-                f"forearm-target angle **{np.degrees(s.angle):.1f}°**  \n"
+                f"{angle_label(s.rule)} **{np.degrees(s.angle):.1f}°**  \n"
                 f"pointing reward **{s.reward:.3f}** (best {s.best_reward:.3f})")
 
     # ----- the ghost ------------------------------------------------------------------------------
@@ -322,7 +319,8 @@ class BrowserViewer:
             qpos = session.step()
         with self.server.atomic():
             self.character.pose(qpos)
-            self.ray.points = forearm_ray(self.character, session.hand, session.target)[None].astype(np.float32)
+            ray = self.character.ray(session.hand, session.target, session.rule)
+            self.ray.points = ray[None].astype(np.float32)
             if self.ghost_on:
                 self._update_ghost()
             if self.steps % 6 == 0:  # 5 Hz is plenty for text

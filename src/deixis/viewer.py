@@ -17,6 +17,7 @@ import numpy as np
 
 from deixis.errors import DeixisError
 from deixis.motion.clip import MotionClip
+from deixis.pointing import angle_label
 
 KEY_HELP = "Up/Down: next/previous target   Enter: random target   Left/Right: that hand   Space: pause   Backspace: restart"
 #: The keys as the window shows them, bottom left: (keys, what they do), one per line.
@@ -50,11 +51,12 @@ class LiveSession:
 
     def __init__(self, policy, goals: list[Goal], episode_s: float = 3.0, hold_s: float = 1.0, seed: int = 0,
                  follow: bool = False):
-        from deixis.evaluation.protocol import policy_env
+        from deixis.evaluation.protocol import policy_env, policy_rule
 
         if not goals:
             raise DeixisError("the viewer needs at least one target")
         self.policy = policy
+        self.rule = policy_rule(policy)  # of the reward, the angle and the drawn ray
         self.goals = list(goals)
         self.goal_index = 0
         self.goal = self.goals[0]
@@ -166,7 +168,7 @@ class LiveSession:
         state = "paused" if self.paused else "fell" if self.fell else "holding" if self.ended_for >= 0 else "pointing"
         return (f"{self.policy.name}: {self.goal.label}, {self.goal.hand} hand, target ({x:.2f}, {y:.2f}, {z:.2f}) m\n"
                 f"{state}: reward {self.reward:.3f} (best {self.best_reward:.3f}), "
-                f"forearm-target angle {np.degrees(self.angle):.1f} deg")
+                f"{angle_label(self.rule)} {np.degrees(self.angle):.1f} deg")
 
     def close(self) -> None:
         self.env.close()
@@ -174,6 +176,9 @@ class LiveSession:
 
 class ClipPlayback:
     """A recorded clip played in a loop at the control rate; the target of the movement under way is shown."""
+
+    #: The rule of the ray drawn on a recording: the paper's reward's (a recording has no policy of its own).
+    rule = "forearm"
 
     def __init__(self, clip: MotionClip, name: str = "clip", rate_hz: float = 30.0):
         from deixis.body import humanoid
@@ -338,7 +343,7 @@ def run_window(session: LiveSession | ClipPlayback, realtime: bool = True, secon
                 if target is not None:
                     add_sphere(scene, target)
                     if session.hand is not None:
-                        add_pointing_ray(scene, model, data, session.hand, target)
+                        add_pointing_ray(scene, model, data, session.hand, target, session.rule)
                 progress = _progress(session, model, data)
             if summary["frames"] == 0:
                 summary["first"] = progress

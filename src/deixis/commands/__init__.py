@@ -2,6 +2,11 @@
 
 from argparse import ArgumentParser, Namespace
 
+#: The help of every command's policy argument (``deixis.rl.policy.default_policy_name`` picks the default;
+#: the name is spelled out here so that ``--help`` does not load torch).
+POLICY_HELP = ("policy file or bundled name (default: anywhere, when bundled; else the bundled policy with "
+               "the best held-out r_max)")
+
 
 def add_bvh_options(parser: ArgumentParser) -> None:
     """The flags that steer how a BVH file is read and retargeted (other formats refuse them)."""

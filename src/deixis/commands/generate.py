@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import argparse
 
+from deixis.commands import POLICY_HELP
+
 CSV_HELP = "CSV with columns name,x,y,z[,hand][,apex_at] (metres; one file NAME.<format> per row in --out DIR)"
 
 
@@ -22,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--format", choices=("npz", "bvh", "txt"), default=None,
                    help="file format with --targets (default: npz); with --target the extension of --out decides")
     p.add_argument("--hand", choices=("right", "left"), default=None, help="pointing hand (default: the target's side)")
-    p.add_argument("--policy", default=None, help="policy file or bundled name (default: the best bundled policy)")
+    p.add_argument("--policy", default=None, help=POLICY_HELP)
     p.add_argument("--duration", type=float, default=None,
                    help="seconds simulated from the target's onset, over 0.2 and at most 60 (default: 2.4); "
                         "the rest before the apex comes on top")

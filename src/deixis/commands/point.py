@@ -1,8 +1,11 @@
-"""``deixis point --target X Y Z``: run a bundled (or given) policy toward one target and print its precision."""
+"""``deixis point --target X Y Z``: run a bundled (or given) policy toward one target and print its precision,
+measured under the policy's own pointing rule (forearm, or eye-fingertip)."""
 
 from __future__ import annotations
 
 import argparse
+
+from deixis.commands import POLICY_HELP
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -11,7 +14,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--target", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
                    help="target in metres in the character's frame (x forward, y left, z up from the floor)")
     p.add_argument("--hand", choices=("right", "left"), default=None, help="pointing hand (default: the target's side)")
-    p.add_argument("--policy", default=None, help="policy file or bundled name (default: the best bundled policy)")
+    p.add_argument("--policy", default=None, help=POLICY_HELP)
     p.add_argument("--duration", type=float, default=None,
                    help="episode length in seconds, over 0.2 and at most 60 (default: 2.4)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -22,6 +25,7 @@ def run(args: argparse.Namespace) -> int:
     import json
 
     from deixis.evaluation.single import default_hand, parse_duration, parse_target, point
+    from deixis.pointing import RULE_RAYS, angle_label, rule_label
     from deixis.rl.policy import default_policy_name, load_policy
 
     target = parse_target(args.target)
@@ -32,9 +36,12 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(result.to_dict(), indent=2))
     else:
         print(f"policy {result.policy}, {result.hand} hand, target ({', '.join(f'{v:.2f}' for v in result.target)}) m")
+        rule = result.pointing_rule
         variant = policy.sim_config.get("pointing_variant", "paper")
         top = "0.632" if variant == "paper" else "1"
-        print(f"  best pointing reward r_max = {result.r_max:.3f} ({variant} variant; {top} = forearm exactly on target)")
-        print(f"  forearm-target angle there = {result.angle_deg_at_best:.1f} deg at t = {result.time_of_best_s:.2f} s")
+        print(f"  pointing rule: {rule_label(rule)} (the ray {RULE_RAYS[rule]})")
+        print(f"  best pointing reward r_max = {result.r_max:.3f} "
+              f"({variant} variant; {top} = the ray exactly on target)")
+        print(f"  {angle_label(rule)} there = {result.angle_deg_at_best:.1f} deg at t = {result.time_of_best_s:.2f} s")
         print(f"  fell: {'yes' if result.fell else 'no'}")
     return 0

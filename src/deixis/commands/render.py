@@ -1,15 +1,18 @@
-"""``deixis render POLICY --target X Y Z --out video.mp4``: a video of a policy pointing at a target, with
-the target as a red sphere, the forearm's pointing ray, and optionally the nearest recorded movement as a ghost."""
+"""``deixis render [POLICY] --target X Y Z --out video.mp4``: a video of a policy pointing at a target, with
+the target as a red sphere, the pointing ray under the policy's own rule (the forearm's, or the eye-fingertip
+line's), and optionally the nearest recorded movement as a ghost."""
 
 from __future__ import annotations
 
 import argparse
 
+from deixis.commands import POLICY_HELP
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("render", help="render a policy pointing at a target to MP4/GIF (and a PNG strip)",
                        description=__doc__)
-    p.add_argument("policy", help="policy file or bundled name")
+    p.add_argument("policy", nargs="?", default=None, help=POLICY_HELP)
     p.add_argument("--target", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
                    help="target in metres in the character's frame (x forward, y left, z up)")
     p.add_argument("--out", default="out/pointing.mp4", help="video file, .mp4 or .gif (default: out/pointing.mp4)")
@@ -35,7 +38,8 @@ def run(args: argparse.Namespace) -> int:
     from deixis.evaluation.single import default_hand, nearest_recorded_movement, parse_duration, parse_target, point
     from deixis.fileio import check_output_file
     from deixis.render import IMAGE_SUFFIXES, VIDEO_SUFFIXES, MotionRenderer, write_strip, write_video
-    from deixis.rl.policy import load_policy
+    from deixis.pointing import angle_label
+    from deixis.rl.policy import default_policy_name, load_policy
 
     # Every output is checked before the (slow) rendering, so a bad one never leaves the others half made.
     if not args.out.lower().endswith(VIDEO_SUFFIXES):
@@ -52,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     check_output_file(args.out, force=args.force, flag="--out")
     if args.strip is not None:
         check_output_file(args.strip, force=args.force, flag="--strip")
-    policy = load_policy(args.policy)
+    policy = load_policy(args.policy or default_policy_name())
     result, roll = point(policy, target, hand, duration)
     qpos = roll.qpos[0]
     ghost = None
@@ -64,10 +68,11 @@ def run(args: argparse.Namespace) -> int:
     width, height = args.size
     with MotionRenderer(width, height) as renderer:
         images = renderer.frames(qpos, target=target, ghost_seq=ghost, ghost_offset=(0.0, args.ghost_offset, 0.0),
-                                 ray_hand=hand)
+                                 ray_hand=hand, rule=result.pointing_rule)
     write_video(images, args.out, fps=1.0 / roll.dt)
     if args.strip:
         write_strip(images, args.strip)
-    print(f"{args.out}: {len(images)} frames; r_max {result.r_max:.3f}, best angle {result.angle_deg_at_best:.1f} deg"
+    print(f"{args.out}: {len(images)} frames of {policy.name}; r_max {result.r_max:.3f}, "
+          f"{angle_label(result.pointing_rule)} there {result.angle_deg_at_best:.1f} deg"
           + (f"; strip {args.strip}" if args.strip else ""))
     return 0

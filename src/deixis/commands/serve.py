@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import argparse
 
+from deixis.commands import POLICY_HELP
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("serve", help="browser viewer: a policy points live at a target you drag in a web page",
                        description=__doc__)
-    p.add_argument("policy", nargs="?", default=None,
-                   help="policy file or bundled name (default: the best bundled policy)")
+    p.add_argument("policy", nargs="?", default=None, help=POLICY_HELP)
     p.add_argument("--port", default="8080", metavar="N", help="TCP port to serve on, 1-65535 (default: 8080)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to bind (default: 127.0.0.1, this machine only; 0.0.0.0 shows it to your network)")

@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import argparse
 
+from deixis.commands import POLICY_HELP
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("view", help="interactive viewer: a policy points live at targets you pick, or a clip plays",
                        description=__doc__ + " Keys: Up/Down next/previous held-out target, Enter random "
                                               "target, Left/Right that hand, Space pause, Backspace restart.")
-    p.add_argument("policy", nargs="?", default=None,
-                   help="policy file or bundled name (default: the best bundled policy)")
+    p.add_argument("policy", nargs="?", default=None, help=POLICY_HELP)
     p.add_argument("--target", nargs=3, type=float, default=None, metavar=("X", "Y", "Z"),
                    help="first target in metres (x forward, y left, z up); Up/Down then step through the held-out ones")
     p.add_argument("--hand", choices=("right", "left"), default=None, help="hand for --target (default: its side)")

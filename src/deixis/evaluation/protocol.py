@@ -211,6 +211,12 @@ class Rollout:
     rule_angles: dict[str, np.ndarray] = field(default_factory=dict)
 
 
+def policy_rule(policy: Policy) -> str:
+    """The pointing rule ``policy`` trained under, and is measured and drawn under (one of ``pointing.RULES``);
+    a policy file from before rules were chosen trained under the forearm rule."""
+    return policy.sim_config.get("pointing_rule", "forearm")
+
+
 def policy_env(policy: Policy, num_envs: int, nthread: int = 1):
     """A reference-free ``PointingVecEnv`` with the physics and observations ``policy`` was trained with."""
     from deixis.sim import PointingVecEnv, SimConfig
@@ -297,7 +303,7 @@ def run_policy(policy: Policy, episodes: list[EvalEpisode], horizon: str = DEFAU
         curves.append(curve)
         per_episode.append({**curve_metrics(curve, roll.dt), "fell": float(roll.fell[i]),
                             "imitation_error_m": float(error),
-                            **best_moment_angles(roll, i, live, policy.sim_config.get("pointing_rule", "forearm"))})
+                            **best_moment_angles(roll, i, live, policy_rule(policy))})
     return PolicyResult(policy.name, curves, per_episode, _summary(per_episode))
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from deixis.errors import DeixisError
-from deixis.evaluation.protocol import Policy, Rollout, control_steps, rollout_from_rest
+from deixis.evaluation.protocol import Policy, Rollout, control_steps, policy_rule, rollout_from_rest
 from deixis.motion.clip import MotionClip
 from deixis.pointing import theta_hat
 
@@ -28,6 +28,8 @@ class PointResult:
     theta_hat_at_best: float
     time_of_best_s: float
     fell: bool
+    #: the rule of ``angle_deg_at_best`` (and of the reward): the policy's own (``pointing.RULES``)
+    pointing_rule: str = "forearm"
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -66,7 +68,8 @@ def point(policy: Policy, target: np.ndarray, hand: str, duration: float = DEFAU
     best = int(np.nanargmax(rewards))
     angle = float(roll.angles[0, best])
     result = PointResult(policy.name, [float(v) for v in target], hand, float(rewards[best]),
-                         float(np.degrees(angle)), float(theta_hat(angle)), best * roll.dt, bool(roll.fell[0]))
+                         float(np.degrees(angle)), float(theta_hat(angle)), best * roll.dt, bool(roll.fell[0]),
+                         policy_rule(policy))
     return result, roll
 
 

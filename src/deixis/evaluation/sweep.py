@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from deixis.evaluation.protocol import Policy, control_steps, rollout_from_rest
+from deixis.evaluation.protocol import Policy, control_steps, policy_rule, rollout_from_rest
 from deixis.evaluation.single import DEFAULT_DURATION_S, default_hand
 from deixis.fileio import atomic_path, write_text_atomic
 
@@ -58,7 +58,7 @@ def sweep(policy: Policy, azimuth_step: float = AZIMUTH_STEP_DEG, heights=HEIGHT
     targets = np.stack([g[3] for g in grid])
     hands = [default_hand(t) for t in targets]
     steps = control_steps(duration)
-    rule = policy.sim_config.get("pointing_rule", "forearm")
+    rule = policy_rule(policy)
     if progress:
         progress(f"sweeping {policy.name} over {len(grid)} targets ({duration:g} s each, one batched rollout, "
                  f"rule {rule})")

@@ -23,6 +23,9 @@ from deixis.rl.normalizer import RunningNormalizer
 
 POLICY_FORMAT = "deixis-policy"
 POLICY_VERSION = 1
+#: The default policy, when it is bundled: it points at targets anywhere around the character (behind it too),
+#: where the other bundled policies point only in front. Without it the best held-out r_max picks the default.
+DEFAULT_POLICY = "anywhere"
 #: Torch threads of a policy's forward pass (a matrix product's rounding may depend on how it is split).
 ACT_THREADS = 1
 
@@ -168,10 +171,13 @@ def bundled_summary_file(name: str) -> Path:
 
 
 def default_policy_name() -> str:
-    """The bundled policy with the best held-out r_max in its training summary (``policies/<name>.json``)."""
+    """``DEFAULT_POLICY`` when it is bundled, else the bundled policy with the best held-out r_max in its
+    training summary (``policies/<name>.json``)."""
     names = bundled_policies()
     if not names:
         raise DeixisError("no bundled policy is installed; train one with `deixis train dm32` and pass its policy.pt")
+    if DEFAULT_POLICY in names:
+        return DEFAULT_POLICY
 
     def heldout_r_max(name: str) -> float:
         try:
