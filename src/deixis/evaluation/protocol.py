@@ -15,7 +15,8 @@ from deixis.errors import DeixisError
 from deixis.evaluation.metrics import curve_metrics, summarize
 from deixis.evaluation.report import GROUND_TRUTH
 from deixis.motion.clip import MotionClip
-from deixis.pointing import QUADRANTS, RULES, pointing_angle, pose_pointing_angle, pointing_reward, quadrant
+from deixis.pointing import (QUADRANTS, RULES, pointing_angle, pointing_reward, pose_pointing_angle, quadrant,
+                             rule_label)
 from deixis.sim import SimConfig
 from deixis.sim.goals import in_space
 
@@ -68,11 +69,6 @@ class PolicyResult:
     curves: list[np.ndarray]
     per_episode: list[dict[str, float]]
     summary: dict[str, dict[str, float]] = field(default_factory=dict)
-
-
-def policy_rule(policy: Policy) -> str:
-    """The pointing rule a policy was trained with (``deixis.pointing.RULES``; files before rules: forearm)."""
-    return policy.sim_config.get("pointing_rule", "forearm")
 
 
 def reference_reward_curve(clip: MotionClip, hand: str, target: np.ndarray, dt: float,
@@ -176,7 +172,7 @@ def check_heldout(policy: Policy, episodes: list[EvalEpisode], allow_train_targe
 
 def ground_truth_name(rule: str = "forearm") -> str:
     """The ground truth's row: "ground truth" under the paper's forearm rule, the rule named otherwise."""
-    return GROUND_TRUTH if rule == "forearm" else f"{GROUND_TRUTH} ({rule.replace('_', '-')} rule)"
+    return GROUND_TRUTH if rule == "forearm" else f"{GROUND_TRUTH} ({rule_label(rule)} rule)"
 
 
 def ground_truth_result(episodes: list[EvalEpisode], horizon: str, dt: float = 1.0 / CONTROL_HZ,

@@ -12,6 +12,7 @@ import numpy as np
 from deixis.evaluation.metrics import PRECISION_KEYS, SMOOTHNESS_KEYS
 from deixis.evaluation.paper import PAPER_TABLE_III, PAPER_TABLE_IV
 from deixis.fileio import atomic_path, write_text_atomic
+from deixis.pointing import rule_label
 
 GROUND_TRUTH = "ground truth"
 COLUMN_TITLES = {"r_max": "r_max", "r_min": "r_min", "r_mean": "r_mean", "vel_r": "vel_r (r/s)",
@@ -21,10 +22,6 @@ COLUMN_TITLES = {"r_max": "r_max", "r_min": "r_min", "r_mean": "r_mean", "vel_r"
 def _fmt(mean: float, sd: float, keys: tuple[str, ...]) -> str:
     digits = 2 if keys is PRECISION_KEYS else (2 if abs(mean) < 100 else 1)
     return f"{mean:.{digits}f} ± {sd:.{digits}f}"
-
-
-def _rule_cell(rule: str) -> str:
-    return rule.replace("_", "-")
 
 
 def markdown_table(results: dict[str, dict], keys: tuple[str, ...], paper: dict, title: str, note: str,
@@ -39,7 +36,7 @@ def markdown_table(results: dict[str, dict], keys: tuple[str, ...], paper: dict,
     for name, entry in results.items():
         source = "ours (recorded motion)" if name.startswith(GROUND_TRUTH) else "ours"
         cells = [_fmt(entry[k]["mean"], entry[k]["sd"], keys) if k in entry else "–" for k in keys]
-        rule = _rule_cell(rules.get(name, "forearm"))
+        rule = rule_label(rules.get(name, "forearm"))
         lines.append(f"| {name} | {source} | {rule} | {targets.get(name, '–')} | " + " | ".join(cells) + " |")
     for name, row in paper.items():
         cells = [_fmt(*row[k], keys) for k in keys]

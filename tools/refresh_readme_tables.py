@@ -1,0 +1,72 @@
+"""Regenerate the README's generated result blocks (``<!-- generated: COMMAND; machine: ...; ... -->``) by
+running what each block names, on this machine, and writing its output in place with this machine's name:
+
+- ``deixis evaluate NAMES...``: Tables III-IV, the ``tables.md`` of evaluating those bundled policies on the
+  default dataset's test split (the block's command is rewritten to name every bundled policy);
+- ``benchmarks/training_table.py``: the table of bundled policies.
+
+Run from the repository root after bundling or retraining a policy: ``.venv/bin/python tools/refresh_readme_tables.py``.
+``tests/test_readme_tables.py`` then checks the blocks against what the commands print.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import io
+import re
+import tempfile
+from pathlib import Path
+
+import torch
+
+from deixis.default_data import default_dataset
+from deixis.evaluation.runner import evaluate
+from deixis.fileio import write_text_atomic
+from deixis.provenance import cpu_model
+from deixis.rl.policy import bundled_policies, load_policy
+
+ROOT = Path(__file__).resolve().parents[1]
+BLOCK = re.compile(r"<!-- generated: (?P<command>[^;]+); machine: (?P<machine>[^;]+); (?P<rest>[^>]*)-->\n"
+                   r"(?P<body>.*?)\n<!-- end generated -->", re.S)
+
+
+def tables_iii_iv() -> tuple[str, str]:
+    names = bundled_policies()
+    with tempfile.TemporaryDirectory() as tmp:
+        result = evaluate([load_policy(n) for n in names], default_dataset(progress=False), Path(tmp))
+        return f"deixis evaluate {' '.join(names)} (its tables.md, verbatim)", result.paths["markdown"].read_text()
+
+
+def training_table() -> str:
+    spec = importlib.util.spec_from_file_location("training_table", ROOT / "benchmarks" / "training_table.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    out = io.StringIO()
+    with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(out):
+        module.main(["--out", str(Path(tmp) / "t.json")])
+    return out.getvalue()
+
+
+def main() -> int:
+    machine = f"{cpu_model()}, torch kernels {torch.backends.cpu.get_cpu_capability()}"
+    readme = ROOT / "README.md"
+    text = readme.read_text()
+
+    def replace(m: re.Match) -> str:
+        command = m["command"]
+        if command.startswith("deixis evaluate"):
+            command, body = tables_iii_iv()
+        elif command.startswith(".venv/bin/python benchmarks/training_table.py"):
+            body = training_table()
+        else:
+            return m[0]
+        print(f"refreshed: {command}")
+        return f"<!-- generated: {command}; machine: {machine}; {m['rest']}-->\n{body.strip()}\n<!-- end generated -->"
+
+    write_text_atomic(readme, BLOCK.sub(replace, text))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
