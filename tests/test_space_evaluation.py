@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from deixis.cli import main
@@ -46,7 +47,9 @@ def test_sweep_writes_the_documented_layout_on_a_tiny_grid(tmp_path, capsys):
     assert data["grid"] == {"azimuth_step_deg": 90.0, "heights_m": [1.3], "distances_m": [2.0, 4.0]}
     assert len(data["targets"]) == 8
     for row in data["targets"]:
-        assert set(row) == {"azimuth_deg", "height_m", "distance_m", "target", "hand", "angle_deg", "fell"}
+        assert set(row) == {"azimuth_deg", "height_m", "distance_m", "target", "hand", "angle_deg", "fell",
+                            "foot_travel_m", "turn_deg"}
+        assert row["foot_travel_m"] >= 0 and -180 <= row["turn_deg"] <= 180
         assert row["hand"] == ("left" if row["target"][1] > 0.05 else "right")
         assert 0 <= row["angle_deg"] <= 180 and isinstance(row["fell"], bool)
     assert {r["azimuth_deg"] for r in data["targets"]} == {0.0, 90.0, 180.0, -90.0}
@@ -60,3 +63,19 @@ def test_sweep_writes_the_documented_layout_on_a_tiny_grid(tmp_path, capsys):
 def test_sweep_refuses_a_bad_grid(tmp_path, capsys):
     assert main(["sweep", "dm4", "--out", str(tmp_path / "s"), "--distances", "0.1"]) == 2
     assert "--distances" in capsys.readouterr().err
+
+
+def test_body_motion_measures_a_step_and_a_turn():
+    from deixis.body import humanoid
+    from deixis.evaluation.sweep import body_motion
+
+    h = humanoid()
+    pos = np.zeros((2, 3, 15, 3))
+    pos[:, :, h.body("right_hip")] = [0.0, -0.1, 0.9]
+    pos[:, :, h.body("left_hip")] = [0.0, 0.1, 0.9]
+    # episode 1: the right ankle steps 0.3 m back and the hips turn 90 degrees to the left
+    pos[1, 2, h.body("right_ankle"), 0] = -0.3
+    pos[1, 2, h.body("right_hip")] = [0.1, 0.0, 0.9]
+    pos[1, 2, h.body("left_hip")] = [-0.1, 0.0, 0.9]
+    travel, turn = body_motion(pos)
+    assert travel == pytest.approx([0.0, 0.3]) and turn == pytest.approx([0.0, 90.0])

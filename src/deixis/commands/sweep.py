@@ -41,7 +41,9 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from deixis.errors import DeixisError
-    from deixis.evaluation.sweep import WITHIN_AZIMUTH_DEG, WITHIN_DEG, sweep, write_sweep
+    import numpy as np
+
+    from deixis.evaluation.sweep import STEP_M, WITHIN_AZIMUTH_DEG, WITHIN_DEG, sweep, write_sweep
     from deixis.fileio import check_writable_folder
     from deixis.rl.policy import load_policy
 
@@ -58,6 +60,10 @@ def run(args: argparse.Namespace) -> int:
     paths = write_sweep(result, out, grid)
     print(f"{result.policy}: {result.within:.1%} of the grid targets with |azimuth| <= {WITHIN_AZIMUTH_DEG:g}° "
           f"within {WITHIN_DEG:g}° ({len(result.targets)} targets, {sum(r['fell'] for r in result.targets)} fell)")
+    stepped = [r for r in result.targets if r["foot_travel_m"] > STEP_M]
+    print(f"  feet: {len(stepped)} of {len(result.targets)} episodes moved a foot over {STEP_M * 100:g} cm; "
+          f"pelvis turn median {np.median([abs(r['turn_deg']) for r in result.targets]):.0f}°, "
+          f"largest {max(abs(r['turn_deg']) for r in result.targets):.0f}°")
     for kind, path in paths.items():
         print(f"{kind:>7}: {path}")
     return 0

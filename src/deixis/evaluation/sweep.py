@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from deixis.body import humanoid
 from deixis.evaluation.protocol import Policy, control_steps, policy_rule, rollout_from_rest
 from deixis.evaluation.single import DEFAULT_DURATION_S, default_hand
 from deixis.fileio import atomic_path, write_text_atomic
@@ -21,13 +22,15 @@ DISTANCES_M = (0.7, 2.0, 4.0)
 #: The sweep's headline: the fraction of grid targets within this angle, over azimuths within +-WITHIN_AZIMUTH.
 WITHIN_DEG = 5.0
 WITHIN_AZIMUTH_DEG = 150.0
+#: An ankle that moved further than this on the floor took a step (the standing sway stays under 1 cm).
+STEP_M = 0.05
 
 
 @dataclass
 class Sweep:
     policy: str
     rule: str
-    targets: list[dict]  # azimuth_deg, height_m, distance_m, target, hand, angle_deg, fell
+    targets: list[dict]  # azimuth_deg, height_m, distance_m, target, hand, angle_deg, fell, foot_travel_m, turn_deg
     within: float  # fraction of targets with |azimuth| <= WITHIN_AZIMUTH_DEG and angle <= WITHIN_DEG
 
     def to_dict(self, grid: dict) -> dict:
@@ -64,12 +67,28 @@ def sweep(policy: Policy, azimuth_step: float = AZIMUTH_STEP_DEG, heights=HEIGHT
                  f"rule {rule})")
     roll = rollout_from_rest(policy, targets, hands, np.full(len(grid), duration), np.full(len(grid), steps))
     angles = np.degrees(np.nanmin(roll.rule_angles[rule], axis=1))
+    travel, turn = body_motion(roll.body_pos)
     rows = [{"azimuth_deg": a, "height_m": h, "distance_m": d, "target": [float(v) for v in xyz], "hand": hand,
-             "angle_deg": float(angle), "fell": bool(fell)}
-            for (a, h, d, xyz), hand, angle, fell in zip(grid, hands, angles, roll.fell)]
+             "angle_deg": float(angle), "fell": bool(fell), "foot_travel_m": round(float(f), 4),
+             "turn_deg": round(float(t), 2)}
+            for (a, h, d, xyz), hand, angle, fell, f, t in zip(grid, hands, angles, roll.fell, travel, turn)]
     inside = [r for r in rows if abs(r["azimuth_deg"]) <= WITHIN_AZIMUTH_DEG]
     within = float(np.mean([r["angle_deg"] <= WITHIN_DEG for r in inside])) if inside else float("nan")
     return Sweep(policy.name, rule, rows, within)
+
+
+def body_motion(body_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per episode of a rollout's body positions (N, T+1, 15, 3): how far either ankle moved on the floor
+    from where it stood (m, the largest over the episode: did it step?), and how far the pelvis turned
+    about the vertical by the episode's end (degrees, + = to its left), judged by the hip-to-hip line."""
+    h = humanoid()
+    ankles = [h.body(f"{side}_ankle") for side in ("right", "left")]
+    feet = body_pos[:, :, ankles, :2]
+    travel = np.linalg.norm(feet - feet[:, :1], axis=-1).max(axis=(1, 2))
+    hips = body_pos[:, :, h.body("left_hip"), :2] - body_pos[:, :, h.body("right_hip"), :2]
+    yaw = np.arctan2(hips[..., 1], hips[..., 0])
+    turn = np.degrees(np.angle(np.exp(1j * (yaw[:, -1] - yaw[:, 0]))))
+    return travel, turn
 
 
 def plot_sweep(result: Sweep, path: Path) -> Path:
