@@ -22,7 +22,7 @@ DISTANCES_M = (0.7, 2.0, 4.0)
 #: The sweep's headline: the fraction of grid targets within this angle, over azimuths within +-WITHIN_AZIMUTH.
 WITHIN_DEG = 5.0
 WITHIN_AZIMUTH_DEG = 150.0
-#: An ankle that moved further than this on the floor took a step (the standing sway stays under 1 cm).
+#: An ankle that moved further than this on the floor took a step (amp-fr, feet planted, sways at most 2.5 cm).
 STEP_M = 0.05
 
 
