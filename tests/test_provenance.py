@@ -83,6 +83,7 @@ def test_policy_file_carries_the_training_record_and_info_prints_it(tmp_path, sy
     out = capsys.readouterr().out
     assert "command    deixis train tiny.yaml --seed 0" in out
     assert data["content_hash"] in out and "checked on 'val'" in out and "selection: dm4" in out
+    assert "rule       forearm (elbow -> wrist)" in out
 
 
 def test_a_resumed_run_keeps_its_first_record_and_adds_the_resume(tmp_path, synthetic_dataset):

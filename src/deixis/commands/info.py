@@ -71,6 +71,8 @@ def take_lines(take) -> list[str]:
 def policy_lines(policy) -> list[str]:
     """Summary lines of a policy file: its training, the record of how it was made, and what evaluation's
     held-out guard knows of its targets."""
+    from deixis.pointing import RULE_RAYS, rule_label
+
     meta = policy.meta
     sim = meta.get("sim_config", {})
     record = meta.get("training")
@@ -80,9 +82,16 @@ def policy_lines(policy) -> list[str]:
     goal = f"{sim.get('target_source', '?')} targets"
     if sim.get("target_source") == "region":
         goal += " in region " + " x ".join(f"[{lo:g}, {hi:g}]" for lo, hi in sim.get("target_region", []))
+    elif sim.get("target_source") == "space":
+        (a0, a1), (d0, d1), (h0, h1) = (sim.get(k, ("?", "?")) for k in (
+            "target_azimuth_deg", "target_distance", "target_height"))
+        goal += (f" anywhere: azimuth {a0:g}..{a1:g} deg, distance {d0:g}-{d1:g} m, height {h0:g}-{h1:g} m, "
+                 f"{sim.get('clip_target_fraction', 0):.0%} of them the clips' own")
     if sim.get("target_jitter"):
         goal += f", jittered in a {sim['target_jitter']:g} m cube"
     lines.append(f"  goal       {goal}; {len(meta.get('train_targets', []))} training targets recorded")
+    rule = sim.get("pointing_rule", "forearm")
+    lines.append(f"  rule       {rule_label(rule)} ({RULE_RAYS[rule]}); hand {sim.get('hand', 'clip')}")
     if record is None:
         lines.append("  record     none: trained before deixis wrote training records (no command, code revision, "
                      "dataset hash or machine)")
