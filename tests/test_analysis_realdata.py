@@ -28,20 +28,6 @@ def vr(tmp_path_factory):
     return trials, ds, analyze_dataset(ds, progress=False)
 
 
-def independent_rise_and_peak(times: np.ndarray, wrist: np.ndarray, rate: float = 90.0) -> tuple[float, float]:
-    """Rise time (s) and peak speed (mm/s) from the raw hand path, independent of the segmenter: resampled,
-    10 Hz Butterworth (filtfilt), speed by central differences, 5 % of the peak speed on either side of it."""
-    t = np.arange(0.0, times[-1], 1.0 / rate)
-    p = np.stack([np.interp(t, times, wrist[:, i]) for i in range(3)], axis=1)
-    b, a = butter(2, 10.0 / (0.5 * rate))
-    v = np.linalg.norm(np.gradient(filtfilt(b, a, p, axis=0), 1.0 / rate, axis=0), axis=1)
-    k = int(np.argmax(v))
-    below = v < 0.05 * v[k]
-    i0 = k - int(np.argmax(below[k::-1]))
-    i1 = k + int(np.argmax(below[k:]))
-    return (i1 - i0) / rate, 1e3 * float(v[k])
-
-
 def test_trials_ending_on_the_hold_yield_their_movement(vr):
     trials, ds, an = vr
     found = [t for t in an.takes if len(t.movements) == 1]
@@ -53,26 +39,57 @@ def test_trials_ending_on_the_hold_yield_their_movement(vr):
     assert not any("not analysed" in n for n in an.notes)
 
 
+def independent_rise(times: np.ndarray, hand: np.ndarray, rate: float = 90.0,
+                     fraction: float = 0.05) -> tuple[float, float, float]:
+    """(5 % window rise s, feet rise s, peak speed mm/s) from a raw hand marker path, sharing no code with the
+    segmenter: resampled to ``rate``, 10 Hz 2nd-order Butterworth (filtfilt), speed = norm of the
+    central-difference derivative, peak = its maximum.
+
+    The window runs from the last frame under ``fraction`` of the peak before the peak to the first frame under
+    it after the last frame above it: these takes end on the hold, so the last fall under the threshold is the
+    arrival at the apex, a corrective sub-movement after stopping short included (as the segmenter counts it).
+    The feet run on outward from the window's ends while the speed keeps falling: where the hand leaves rest
+    and where it stops at the apex, which is what the segmenter's start and rise_end mean."""
+    t = np.arange(0.0, times[-1], 1.0 / rate)
+    p = np.stack([np.interp(t, times, hand[:, i]) for i in range(3)], axis=1)
+    b, a = butter(2, 10.0 / (0.5 * rate))
+    v = np.linalg.norm(np.gradient(filtfilt(b, a, p, axis=0), 1.0 / rate, axis=0), axis=1)
+    k = int(np.argmax(v))
+    above = v >= fraction * v[k]
+    onset = k - int(np.argmin(above[k::-1]))
+    offset = min(int(np.flatnonzero(above)[-1]) + 1, len(v) - 1)
+    start, apex = onset, offset
+    while start > 0 and v[start - 1] < v[start]:
+        start -= 1
+    while apex < len(v) - 1 and v[apex + 1] < v[apex]:
+        apex += 1
+    return (offset - onset) / rate, (apex - start) / rate, 1e3 * float(v[k])
+
+
 def test_rise_time_and_peak_speed_agree_with_an_independent_computation(vr):
     trials, ds, an = vr
-    rise, peak = [], []
+    rise, window, peak = [], [], []
     for tr, take in zip(trials, an.takes):
         assert take.name == tr.name
         if not take.metrics:
             continue
         m = take.metrics[0]
-        r, p = independent_rise_and_peak(tr.times, tr.wrist)
-        peak.append(m.peak_speed_mm_s / p - 1)
-        if not tr.corrective:  # the segmenter counts a corrective sub-movement as rise; a 5 % threshold does not
-            rise.append(m.rise_time_s / r - 1)
+        window_rise, feet_rise, peak_speed = independent_rise(tr.times, tr.markers["RightHand"])
+        peak.append(m.peak_speed_mm_s / peak_speed - 1)
+        rise.append(m.rise_time_s / feet_rise - 1)
+        window.append(m.rise_time_s / window_rise - 1)
         # Against the generator's truth, every trial (corrections included).
         assert abs(m.rise_time_s - (tr.apex - tr.start)) < 0.1
+    # The issue's goal: within 10 %, peak speed on every trial, rise time on 95 % of them (a noisy foot can land a
+    # frame or a sway bump off). Measured (seed 3, 40 trials): peak speed within 0.13 % and rise time within
+    # 8.2 % on every trial; over seeds 0-9 (400 trials) rise time within 10 % on 98.5 %, the worst seed 97.5 %.
     assert np.max(np.abs(peak)) < 0.10
-    # The 5 % threshold cuts ~6 % of a minimum-jerk stroke at each end; the segmenter walks on to the foot.
-    # Measured (seed 3, 40 trials): peak speed within 1 %; rise time median +9 %, 73 % of trials within 15 %,
-    # all within 30 % (fast 0.5 s rises, where the filter smears the onset most).
-    assert abs(np.median(rise)) < 0.10
-    assert np.max(np.abs(rise)) < 0.30
+    assert np.sum(np.abs(rise) < 0.10) >= 0.95 * len(trials)  # a trial without a movement counts against it
+    # Unbiased too (measured median -0.9 %): one boundary left at the 5 % crossing would shift it by about -6 %.
+    assert abs(np.median(rise)) < 0.03
+    # The 5 % window itself is shorter by definition (docs/design.md, 6.3): a minimum-jerk stroke spends its first
+    # and last 5.9 % under 5 % of its peak speed. Measured: ours a median +10.1 % longer (seed 3), +9.9 % (0-9).
+    assert 0.05 < np.median(window) < 0.15
 
 
 def test_precision_under_both_rules_and_the_roles_in_the_report(vr, tmp_path):
