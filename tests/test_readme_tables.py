@@ -1,5 +1,6 @@
-"""The README's result tables are what their commands print: Tables III-IV (`deixis evaluate` of the bundled
-policies on the synthetic test split) and the table of bundled policies (`benchmarks/training_table.py`).
+"""The README's result tables are what their commands print: Tables I-II (`deixis analyze` of the default
+dataset), Tables III-IV (`deixis evaluate` of the bundled policies on the synthetic test split) and the table of
+bundled policies (`benchmarks/training_table.py`). `tools/refresh_readme_tables.py` regenerates them.
 
 On the CPU the README names (model and torch's kernel level) every digit must match; elsewhere (AVX2 and AVX-512
 kernels round differently, and a rollout amplifies the last bit) every number must lie within 10% or 0.02."""
@@ -62,6 +63,15 @@ def test_training_table_is_what_its_script_prints(tmp_path, capsys, monkeypatch,
     assert script.main(["--out", str(tmp_path / "t.json")]) == 0
     machine, expected = block_for(".venv/bin/python benchmarks/training_table.py")
     assert_same_table(capsys.readouterr().out, machine, expected)
+
+
+def test_tables_i_ii_are_what_deixis_analyze_prints(synthetic_dataset):
+    from deixis.analysis import tables as tb
+    from deixis.analysis.report import analyze_dataset
+
+    data = tb.build_tables(analyze_dataset(synthetic_dataset, progress=False))
+    machine, expected = block_for("deixis analyze")
+    assert_same_table(tb.table1_markdown(data) + "\n\n" + tb.table2_markdown(data), machine, expected)
 
 
 def test_the_check_catches_a_changed_digit():

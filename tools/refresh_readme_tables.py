@@ -3,7 +3,8 @@ running what each block names, on this machine, and writing its output in place 
 
 - ``deixis evaluate NAMES...``: Tables III-IV, the ``tables.md`` of evaluating those bundled policies on the
   default dataset's test split (the block's command is rewritten to name every bundled policy);
-- ``benchmarks/training_table.py``: the table of bundled policies.
+- ``benchmarks/training_table.py``: the table of bundled policies;
+- ``deixis analyze``: Tables I-II of the default dataset, as the command prints them.
 
 Run from the repository root after bundling or retraining a policy: ``.venv/bin/python tools/refresh_readme_tables.py``.
 ``tests/test_readme_tables.py`` then checks the blocks against what the commands print.
@@ -27,8 +28,9 @@ from deixis.provenance import cpu_model
 from deixis.rl.policy import bundled_policies, load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
+# A block's body never reaches into the next block (an empty body must not swallow its neighbour).
 BLOCK = re.compile(r"<!-- generated: (?P<command>[^;]+); machine: (?P<machine>[^;]+); (?P<rest>[^>]*)-->\n"
-                   r"(?P<body>.*?)\n<!-- end generated -->", re.S)
+                   r"(?P<body>(?:(?!<!-- generated:).)*?)<!-- end generated -->", re.S)
 
 
 def tables_iii_iv() -> tuple[str, str]:
@@ -36,6 +38,14 @@ def tables_iii_iv() -> tuple[str, str]:
     with tempfile.TemporaryDirectory() as tmp:
         result = evaluate([load_policy(n) for n in names], default_dataset(progress=False), Path(tmp))
         return f"deixis evaluate {' '.join(names)} (its tables.md, verbatim)", result.paths["markdown"].read_text()
+
+
+def tables_i_ii() -> str:
+    from deixis.analysis import tables as tb
+    from deixis.analysis.report import analyze_dataset
+
+    data = tb.build_tables(analyze_dataset(default_dataset(progress=False), progress=False))
+    return tb.table1_markdown(data) + "\n\n" + tb.table2_markdown(data)
 
 
 def training_table() -> str:
@@ -57,6 +67,8 @@ def main() -> int:
         command = m["command"]
         if command.startswith("deixis evaluate"):
             command, body = tables_iii_iv()
+        elif command.startswith("deixis analyze"):
+            body = tables_i_ii()
         elif command.startswith(".venv/bin/python benchmarks/training_table.py"):
             body = training_table()
         else:
