@@ -7,10 +7,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from deixis.body import HANDS
 from deixis.errors import DeixisError
 from deixis.evaluation.protocol import Policy, Rollout, control_steps, policy_rule, rollout_from_rest
 from deixis.motion.clip import MotionClip
 from deixis.pointing import theta_hat
+from deixis.sim.goals import side_hands
 
 #: Episode length when the user gives none: the paper's mean single-target movement duration (Table II).
 DEFAULT_DURATION_S = 2.4
@@ -57,8 +59,8 @@ def parse_duration(value: float | None) -> float:
 
 
 def default_hand(target: np.ndarray) -> str:
-    """The hand on the target's side (the character's left is +y)."""
-    return "left" if target[1] > 0.05 else "right"
+    """The hand on the target's side (the character's left is +y): the rule training's ``side`` hands follow."""
+    return HANDS[int(side_hands(np.asarray(target, float)[None])[0])]
 
 
 def point(policy: Policy, target: np.ndarray, hand: str, duration: float = DEFAULT_DURATION_S) -> tuple[PointResult, Rollout]:
