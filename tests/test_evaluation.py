@@ -69,6 +69,8 @@ def test_heldout_episodes_are_the_test_split_with_a_peak_inside(synthetic, episo
         assert ep.target[0] > 0  # front targets only
         assert 0 < ep.peak_time < ep.duration
         assert ep.steps("peak", 1 / 30) < ep.steps("full", 1 / 30)
+        assert set(ep.rule_peak_times) == {"forearm", "eye_fingertip"} and ep.rule_peak_times["forearm"] == ep.peak_time
+        assert ep.steps("peak", 1 / 30, "eye_fingertip") == max(4, round(ep.rule_peak_times["eye_fingertip"] * 30))
 
 
 def test_ground_truth_row_peaks_where_the_recorded_pointing_apex_is(episodes):
@@ -81,6 +83,17 @@ def test_ground_truth_row_peaks_where_the_recorded_pointing_apex_is(episodes):
         full = reference_reward_curve(ep.reference, ep.hand, ep.target, 1 / 30)
         assert curve[-1] == pytest.approx(full.max())
     assert 0.3 < gt.summary["r_max"]["mean"] < pointing_reward(0.0)
+
+
+def test_eye_fingertip_ground_truth_reaches_the_recorded_apex_aim(episodes):
+    # The recordings aim eye-fingertip (2.4 deg at the apex); the forearm reward peaks earlier, mid-rise,
+    # so a horizon cut at the forearm peak would end before that aim and misjudge an eye-fingertip policy.
+    gt = ground_truth_result(episodes, "peak", rule="eye_fingertip")
+    assert gt.name == "ground truth (eye-fingertip rule)"
+    angles = [e["angle_deg"] for e in gt.per_episode]
+    assert np.median(angles) < 4.0
+    for ep, curve in zip(episodes, gt.curves):
+        assert np.argmax(curve) == len(curve) - 1 == ep.steps("peak", 1 / 30, "eye_fingertip")
 
 
 def test_rest_policy_rollout_starts_like_the_ground_truth_and_never_points(episodes):

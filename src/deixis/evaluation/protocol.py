@@ -51,15 +51,18 @@ class EvalEpisode:
     target: np.ndarray
     hand: str
     reference: MotionClip  # the recorded movement, starting at rest at t = 0
-    peak_time: float  # when the recorded movement's pointing reward peaks (s)
+    peak_time: float  # when the recorded movement's pointing reward (forearm rule, the paper's) peaks (s)
+    # ... and under every rule: the forearm reward can peak mid-rise, well before the eye-fingertip one
+    rule_peak_times: dict[str, float] = field(default_factory=dict)
 
     @property
     def duration(self) -> float:
         return self.reference.duration
 
-    def steps(self, horizon: str, dt: float) -> int:
-        """Number of control steps in the episode (at least 4, for a third derivative)."""
-        end = self.peak_time if horizon == "peak" else self.duration
+    def steps(self, horizon: str, dt: float, rule: str = "forearm") -> int:
+        """Number of control steps in the episode (at least 4, for a third derivative); the "peak" horizon ends
+        where the recorded movement's reward under ``rule`` peaks."""
+        end = self.rule_peak_times.get(rule, self.peak_time) if horizon == "peak" else self.duration
         return max(4, int(round(end / dt)))
 
 
@@ -94,9 +97,11 @@ def episodes_from_clips(clips: list[MotionClip], labels: list[str] | None = None
     episodes = []
     for i, clip in enumerate(clips):
         movement, target = clip.movements[0], clip.targets[0]
-        curve = reference_reward_curve(clip, movement.hand, target.position, dt)
+        peaks = {rule: float(np.argmax(reference_reward_curve(clip, movement.hand, target.position, dt, rule))) * dt
+                 for rule in RULES}
         label = f"{labels[i] if labels else f'clip {i}'} ({movement.hand})"
-        episodes.append(EvalEpisode(label, target.position, movement.hand, clip, peak_time=float(np.argmax(curve)) * dt))
+        episodes.append(EvalEpisode(label, target.position, movement.hand, clip, peak_time=peaks["forearm"],
+                                    rule_peak_times=peaks))
     return episodes
 
 
@@ -177,11 +182,11 @@ def ground_truth_name(rule: str = "forearm") -> str:
 
 def ground_truth_result(episodes: list[EvalEpisode], horizon: str, dt: float = 1.0 / CONTROL_HZ,
                         rule: str = "forearm") -> PolicyResult:
-    """The recorded movements through the same metrics, their pointing reward under ``rule``. The horizon is
-    the same for every rule: the forearm reward's peak, the paper's."""
+    """The recorded movements through the same metrics, their pointing reward under ``rule``; the "peak"
+    horizon ends at that rule's reward peak."""
     curves, per_episode = [], []
     for ep in episodes:
-        curve = reference_reward_curve(ep.reference, ep.hand, ep.target, dt, rule)[: ep.steps(horizon, dt) + 1]
+        curve = reference_reward_curve(ep.reference, ep.hand, ep.target, dt, rule)[: ep.steps(horizon, dt, rule) + 1]
         curves.append(curve)
         per_episode.append({**curve_metrics(curve, dt), "fell": 0.0, "imitation_error_m": 0.0,
                             **reference_angles(ep, len(curve), dt, rule)})
@@ -297,7 +302,7 @@ def run_policy(policy: Policy, episodes: list[EvalEpisode], horizon: str = DEFAU
     if horizon not in HORIZONS:
         raise DeixisError(f"horizon must be one of {HORIZONS}, got {horizon!r}")
     dt = 1.0 / CONTROL_HZ
-    steps = np.array([ep.steps(horizon, dt) for ep in episodes])
+    steps = np.array([ep.steps(horizon, dt, policy_rule(policy)) for ep in episodes])
     roll = rollout_from_rest(policy, np.stack([ep.target for ep in episodes]), [ep.hand for ep in episodes],
                              np.array([ep.duration for ep in episodes]), steps, nthread)
     h = humanoid()
