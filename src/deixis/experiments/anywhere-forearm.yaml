@@ -16,7 +16,10 @@ sim:
   w_imitation: 0.5
   w_task: 0.5
   pointing_rule: forearm
-  rsi_probability: 0.9
+  # Half the episodes start at a clip's first frame (at rest), not the 0.9 of amp-fr: with 0.9 only 3.5% of
+  # episodes began at rest with a target behind, and after 2 M samples the policy pointed 70-87 deg off
+  # behind, its pelvis never turning (evaluation starts every episode at rest).
+  rsi_probability: 0.5
   target_source: space
   clip_target_fraction: 0.5
   target_azimuth_deg: [-180, 180]
@@ -55,7 +58,7 @@ amp:
 train:
   num_envs: 64
   steps_per_iteration: 64
-  total_samples: 7_000_000
+  total_samples: 6_000_000
   checkpoint_every: 10
   eval_every: 50  # deterministic evaluation on val360, logged (every 200k samples)
   eval_split: val360
