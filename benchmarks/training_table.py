@@ -25,9 +25,10 @@ from deixis.experiments import Experiment
 from deixis.fileio import write_text_atomic
 from deixis.rl.policy import bundled_policies, bundled_summary_file, load_policy
 
-ORDER = ("dm32", "amp-fr", "dm16-wr", "dm16", "dm4")
-HEADER = ("| config | settings | samples | training time | r_I (clips) | r_G (clips) | falls (clips) | held-out r_max "
-          "| held-out r_mean | held-out falls |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+ORDER = ("anywhere", "dm32", "amp-fr", "dm16-wr", "dm16", "dm4")
+HEADER = ("| config | settings | samples | training time | r_I (clips) | r_G (clips) | falls (clips) | held-out split "
+          "| held-out r_max | held-out r_mean | held-out falls |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 BASELINE_OF = "dm32"  # the baseline runs on this policy's clips and sim settings
 
 
@@ -49,7 +50,7 @@ def settings(config: dict) -> str:
     sim, ppo = config["sim"], config["ppo"]
     reward = "style" if sim["mode"] == "amp" else "imitation"
     if sim["w_task"] > 0:
-        reward += " + pointing"
+        reward += " + pointing" + ("" if sim.get("pointing_rule", "forearm") == "forearm" else " (eye-fingertip)")
     return f"{reward}; std {ppo['init_std']:g}, Adam {ppo['learning_rate']:g}".replace("0.0001", "1e-4").replace(
         "0.0003", "3e-4")
 
@@ -59,7 +60,8 @@ def row(name: str, s: dict, config_cell: str, settings_cell: str, samples: str, 
         return f"{v[0]:.3f} ± {v[1]:.3f}"
 
     return (f"| {config_cell} | {settings_cell} | {samples} | {minutes} | {s['eval_imitation_reward']:.3f} | "
-            f"{s['eval_pointing_reward']:.3f} | {s['eval_fall_rate']:.3f} | {pm(s['heldout_r_max'])} | "
+            f"{s['eval_pointing_reward']:.3f} | {s['eval_fall_rate']:.3f} | `{s.get('heldout_split', '?')}` | "
+            f"{pm(s['heldout_r_max'])} | "
             f"{pm(s['heldout_r_mean'])} | {s['heldout_fall_rate']:.3f} |")
 
 
@@ -73,7 +75,8 @@ def baseline() -> dict:
     clips = [ds.movement_clip(ref, phase="full") for ref in refs]
     exp = Experiment.from_dict(record["config"])
     heldout = ds.selection_clips(record["eval_split"])
-    return evaluate_policy(StandStill(like), clips, exp, exp.train.eval_episodes, heldout)
+    return {**evaluate_policy(StandStill(like), clips, exp, exp.train.eval_episodes, heldout),
+            "heldout_split": record["eval_split"]}
 
 
 def main(argv: list[str] | None = None) -> int:
