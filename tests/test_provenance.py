@@ -192,14 +192,22 @@ def test_environment_record_and_command_line():
     assert command_line(["/x/bin/deixis", "train", "amp-fr", "--out", "a b"]) == "deixis train amp-fr --out 'a b'"
 
 
-def test_bundled_policies_say_they_were_checked_on_test():
+ROUND_ONE_POLICIES = ("amp-fr", "dm16", "dm16-wr", "dm32", "dm4")
+
+
+def test_bundled_policies_say_what_they_were_checked_on():
     from deixis.rl.policy import bundled_policies, bundled_summary_file
 
     for name in bundled_policies():
         record = load_policy(name).meta["training"]
-        assert record["eval_split"] == "test", name
-        assert "reconstructed" in record["note"], name
-        assert json.loads(bundled_summary_file(name).read_text())["heldout_split"] == "test", name
+        summary = json.loads(bundled_summary_file(name).read_text())
+        if name in ROUND_ONE_POLICIES:  # trained before val existed: their records were reconstructed
+            assert record["eval_split"] == "test" and summary["heldout_split"] == "test", name
+            assert "reconstructed" in record["note"], name
+        else:  # trained since: the trainer wrote the record, and the check never saw a test split
+            assert record["eval_split"] in ("val", "val360") and summary["heldout_split"] == record["eval_split"], name
+            assert record["environment"]["git_commit"] and not record["environment"]["git_commit"].endswith("+dirty")
+    assert load_policy("anywhere").meta["training"]["eval_split"] == "val360"
 
 
 def test_default_dataset_is_the_shipped_copy_everywhere(tmp_path, monkeypatch, capsys, synthetic_dataset):
