@@ -177,7 +177,7 @@ def test_evaluation_tables_say_what_each_policy_saw(tmp_path, synthetic_dataset)
     result = evaluate([recorded, unknown], synthetic_dataset, tmp_path, horizon="peak")
     md = (tmp_path / "tables.md").read_text()
     assert "| recorded | ours | forearm | 12 never seen |" in md
-    assert "| unrecorded | ours | 12 unknown (no training record: train_targets" in md
+    assert "| unrecorded | ours | forearm | 12 unknown (no training record: train_targets" in md
     payload = json.loads((tmp_path / "results.json").read_text())
     assert payload["selection"] == "test"
     assert payload["heldout"]["recorded"]["counts"] == {NEVER_SEEN: 12}
