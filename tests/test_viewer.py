@@ -167,18 +167,18 @@ def test_pointing_ray_runs_from_the_rules_tip_along_its_line_as_far_as_the_targe
 
     data, pose = raised_arm_data()
     target = np.array([-1.5, -1.0, 1.2])  # behind: far off the ray, so a wrong line would show
-    origin, tip = ray_points(humanoid().model, data, "right", rule)
+    origin, tip = ray_points(data, "right", rule)
     np.testing.assert_allclose(np.stack([origin, tip]), np.stack(rule_points(pose, "right", rule)), atol=1e-9)
-    start, end = pointing_ray(humanoid().model, data, "right", target, rule)
+    start, end = pointing_ray(data, "right", target, rule)
     np.testing.assert_allclose(start, tip)
     along = (tip - origin) / np.linalg.norm(tip - origin)
     np.testing.assert_allclose((end - start) / np.linalg.norm(end - start), along, atol=1e-9)
     assert np.linalg.norm(end - start) == pytest.approx(np.linalg.norm(target - tip))
     other_rule = "forearm" if rule == "eye_fingertip" else "eye_fingertip"
-    other = pointing_ray(humanoid().model, data, "right", target, other_rule)
+    other = pointing_ray(data, "right", target, other_rule)
     assert np.linalg.norm(other - np.stack([start, end])) > 0.1  # the two rules draw different rays
     with pytest.raises(ValueError, match="unknown pointing rule"):
-        pointing_ray(humanoid().model, data, "right", target, "nose")
+        pointing_ray(data, "right", target, "nose")
 
 
 def test_window_draws_the_eye_fingertip_ray_and_names_it(eye_rule_policy, monkeypatch):
@@ -207,7 +207,7 @@ def test_window_draws_the_eye_fingertip_ray_and_names_it(eye_rule_policy, monkey
         ray = windows[0].user_scn.geoms[1]
         assert ray.type == mujoco.mjtGeom.mjGEOM_CAPSULE
         for rule, close in (("eye_fingertip", True), ("forearm", False)):  # the capsule's middle is the ray's
-            middle = pointing_ray(humanoid().model, data, "right", eye.target, rule).mean(axis=0)
+            middle = pointing_ray(data, "right", eye.target, rule).mean(axis=0)
             assert np.allclose(ray.pos, middle, atol=1e-4) == close, rule
     finally:
         eye.close()

@@ -11,7 +11,8 @@ import numpy as np
 
 from deixis.errors import DeixisError
 from deixis.fileio import atomic_path
-from deixis.pointing import RULES
+from deixis.body import Pose
+from deixis.pointing import rule_points
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 #: Image formats of ``write_strip``, by extension.
@@ -39,30 +40,27 @@ def ray_end(origin: np.ndarray, tip: np.ndarray, target: np.ndarray) -> np.ndarr
     return tip + direction * np.linalg.norm(np.asarray(target, float) - tip)
 
 
-def ray_points(model, data, hand: str, rule: str = "forearm") -> tuple[np.ndarray, np.ndarray]:
-    """(origin, tip) of ``hand``'s pointing ray under ``rule`` in posed MuJoCo ``data`` (after its kinematics):
-    the elbow and wrist bodies, or the eye and fingertip sites, as ``pointing.rule_points`` reads them."""
-    if rule == "forearm":
-        return (data.xpos[model.body(f"{hand}_elbow").id].copy(), data.xpos[model.body(f"{hand}_wrist").id].copy())
-    if rule == "eye_fingertip":
-        return (data.site_xpos[model.site("eye").id].copy(),
-                data.site_xpos[model.site(f"{hand}_fingertip").id].copy())
-    raise ValueError(f"unknown pointing rule {rule!r}; choose one of {RULES}")
+def ray_points(data, hand: str, rule: str = "forearm") -> tuple[np.ndarray, np.ndarray]:
+    """(origin, tip) of ``hand``'s pointing ray under ``rule`` in posed MuJoCo ``data`` (after its kinematics),
+    read by ``pointing.rule_points``, the one definition of each rule's two points."""
+    pose = Pose(data.xpos[1:], None, data.site_xpos, None)  # MuJoCo's body 0 is the world
+    origin, tip = rule_points(pose, hand, rule)
+    return origin.copy(), tip.copy()
 
 
-def pointing_ray(model, data, hand: str, target: np.ndarray, rule: str = "forearm") -> np.ndarray:
+def pointing_ray(data, hand: str, target: np.ndarray, rule: str = "forearm") -> np.ndarray:
     """The drawn ray (2, 3): from the tip of ``rule``'s ray, along it, as far out as the target."""
-    origin, tip = ray_points(model, data, hand, rule)
+    origin, tip = ray_points(data, hand, rule)
     return np.stack([tip, ray_end(origin, tip, target)])
 
 
-def add_pointing_ray(scene, model, data, hand: str, target: np.ndarray, rule: str = "forearm") -> None:
+def add_pointing_ray(scene, data, hand: str, target: np.ndarray, rule: str = "forearm") -> None:
     """Append ``hand``'s pointing ray under ``rule`` (``pointing_ray``) to an ``MjvScene``."""
     import mujoco
 
     if scene.ngeom >= scene.maxgeom:
         return
-    start, end = pointing_ray(model, data, hand, target, rule)
+    start, end = pointing_ray(data, hand, target, rule)
     geom = scene.geoms[scene.ngeom]
     mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), RAY_RGBA)
     mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.006, start, end)
@@ -137,7 +135,7 @@ class MotionRenderer:
         if target is not None:
             add_sphere(self.renderer.scene, target)
             if ray_hand is not None:
-                add_pointing_ray(self.renderer.scene, self.model, self.data, ray_hand, target, rule)
+                add_pointing_ray(self.renderer.scene, self.data, ray_hand, target, rule)
         return self.renderer.render().copy()
 
     def frames(self, qpos_seq: np.ndarray, **kwargs) -> list[np.ndarray]:

@@ -149,7 +149,7 @@ class Character:
     def ray(self, hand: str, target: np.ndarray, rule: str = "forearm") -> np.ndarray:
         """``hand``'s pointing ray under ``rule`` in the pose shown, as MuJoCo's window draws it
         (``render.pointing_ray``: from the ray's tip, wrist or fingertip, as far out as the target)."""
-        return pointing_ray(self.model, self.data, hand, target, rule)
+        return pointing_ray(self.data, hand, target, rule)
 
     def set_visible(self, visible: bool) -> None:
         for handle in self.handles:

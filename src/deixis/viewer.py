@@ -343,7 +343,7 @@ def run_window(session: LiveSession | ClipPlayback, realtime: bool = True, secon
                 if target is not None:
                     add_sphere(scene, target)
                     if session.hand is not None:
-                        add_pointing_ray(scene, model, data, session.hand, target, session.rule)
+                        add_pointing_ray(scene, data, session.hand, target, session.rule)
                 progress = _progress(session, model, data)
             if summary["frames"] == 0:
                 summary["first"] = progress
