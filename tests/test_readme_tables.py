@@ -17,8 +17,17 @@ from deixis.provenance import cpu_model
 from deixis.rl.policy import bundled_policies, load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
-BLOCK = re.compile(r"<!-- generated: (?P<command>[^;]+); machine: (?P<machine>[^;]+); [^>]*-->\n(?P<body>.*?)\n"
-                   r"<!-- end generated -->", re.S)
+
+
+def load_script(relative: str):
+    spec = importlib.util.spec_from_file_location(Path(relative).stem, ROOT / relative)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+# The blocks as the tool that writes them reads them (a body never reaches into the next block).
+BLOCK = load_script("tools/refresh_readme_tables.py").BLOCK
 NUMBER = re.compile(r"-?\d+\.\d+|-?\d+")
 
 
@@ -56,9 +65,7 @@ def test_tables_iii_iv_are_what_deixis_evaluate_prints(tmp_path, synthetic_datas
 
 
 def test_training_table_is_what_its_script_prints(tmp_path, capsys, monkeypatch, synthetic_dataset):
-    spec = importlib.util.spec_from_file_location("training_table", ROOT / "benchmarks" / "training_table.py")
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
+    script = load_script("benchmarks/training_table.py")
     monkeypatch.setattr(script, "default_dataset", lambda progress=False: synthetic_dataset)
     assert script.main(["--out", str(tmp_path / "t.json")]) == 0
     machine, expected = block_for(".venv/bin/python benchmarks/training_table.py")
@@ -71,7 +78,7 @@ def test_tables_i_ii_are_what_deixis_analyze_prints(synthetic_dataset):
 
     data = tb.build_tables(analyze_dataset(synthetic_dataset, progress=False))
     machine, expected = block_for("deixis analyze")
-    assert_same_table(tb.table1_markdown(data) + "\n\n" + tb.table2_markdown(data), machine, expected)
+    assert_same_table(tb.tables_i_ii_markdown(data), machine, expected)
 
 
 def test_the_check_catches_a_changed_digit():

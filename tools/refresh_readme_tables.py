@@ -45,7 +45,7 @@ def tables_i_ii() -> str:
     from deixis.analysis.report import analyze_dataset
 
     data = tb.build_tables(analyze_dataset(default_dataset(progress=False), progress=False))
-    return tb.table1_markdown(data) + "\n\n" + tb.table2_markdown(data)
+    return tb.tables_i_ii_markdown(data)
 
 
 def training_table() -> str:

@@ -214,6 +214,11 @@ def table2_markdown(data: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def tables_i_ii_markdown(data: dict[str, Any]) -> str:
+    """Tables I and II one after the other, as ``deixis analyze`` prints them (and the README shows them)."""
+    return table1_markdown(data) + "\n\n" + table2_markdown(data)
+
+
 def markdown_report(data: dict[str, Any], notes: list[str], figure_files: list[str]) -> str:
     parts = [f"# Dataset analysis: {data['dataset']}", "", table1_markdown(data), "", table2_markdown(data), ""]
     per_task = ", ".join(f"{k}: {v}" for k, v in sorted(data["movements_per_task"].items()))

@@ -76,9 +76,7 @@ def run(args: argparse.Namespace) -> int:
             markers.setdefault(hand, {})["hand"] = [x.strip() for x in labels.split(",") if x.strip()]
     analysis = analyze_dataset(ds, config, markers=markers or None)
     data = write_report(analysis, out, figures=not args.no_figures)
-    print(tb.table1_markdown(data))
-    print()
-    print(tb.table2_markdown(data))
+    print(tb.tables_i_ii_markdown(data))
     for note in analysis.notes:
         print(f"note: {note}")
     if args.check:

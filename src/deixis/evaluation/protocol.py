@@ -74,12 +74,19 @@ class PolicyResult:
     summary: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
+def reference_reward_curves(clip: MotionClip, hand: str, target: np.ndarray, dt: float,
+                            rules: tuple[str, ...] = RULES) -> dict[str, np.ndarray]:
+    """Pointing reward (paper variant) under each of ``rules`` of a recorded clip sampled every ``dt`` s
+    (one forward-kinematics pass for all of them)."""
+    times = np.arange(int(np.floor(clip.duration / dt + 1e-9)) + 1) * dt
+    pose = humanoid().fk(*clip.sample(times))
+    return {rule: pointing_reward(pose_pointing_angle(pose, hand, target, rule)) for rule in rules}
+
+
 def reference_reward_curve(clip: MotionClip, hand: str, target: np.ndarray, dt: float,
                            rule: str = "forearm") -> np.ndarray:
     """Pointing reward (paper variant; the forearm rule unless given) of a recorded clip sampled every ``dt`` s."""
-    times = np.arange(int(np.floor(clip.duration / dt + 1e-9)) + 1) * dt
-    pose = humanoid().fk(*clip.sample(times))
-    return pointing_reward(pose_pointing_angle(pose, hand, target, rule))
+    return reference_reward_curves(clip, hand, target, dt, (rule,))[rule]
 
 
 def heldout_episodes(ds: Dataset, selection: str = "test", dt: float = 1.0 / CONTROL_HZ) -> list[EvalEpisode]:
@@ -97,8 +104,8 @@ def episodes_from_clips(clips: list[MotionClip], labels: list[str] | None = None
     episodes = []
     for i, clip in enumerate(clips):
         movement, target = clip.movements[0], clip.targets[0]
-        peaks = {rule: float(np.argmax(reference_reward_curve(clip, movement.hand, target.position, dt, rule))) * dt
-                 for rule in RULES}
+        curves = reference_reward_curves(clip, movement.hand, target.position, dt)
+        peaks = {rule: float(np.argmax(curve)) * dt for rule, curve in curves.items()}
         label = f"{labels[i] if labels else f'clip {i}'} ({movement.hand})"
         episodes.append(EvalEpisode(label, target.position, movement.hand, clip, peak_time=peaks["forearm"],
                                     rule_peak_times=peaks))

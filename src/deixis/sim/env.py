@@ -427,7 +427,7 @@ class PointingVecEnv(VectorEnv):
             hand = side_hands(target)
             cross = rng.random(n) < cfg.cross_hand_fraction
             hand = np.where(cross, 1 - hand, hand)
-            if ref is not None and "target" not in options:  # a clip's own target keeps the clip's hand
+            if from_clip.any():  # a clip's own target keeps the clip's hand (where the clip has one)
                 clip_hand = np.where(from_clip, ref.hand[np.maximum(source, 0)], -1)
                 hand = np.where(clip_hand >= 0, clip_hand, hand)
         else:
