@@ -4,9 +4,15 @@ import json
 
 import numpy as np
 
+import pytest
+
+from deixis.body import N_JOINTS, Pose, humanoid
 from deixis.cli import main
+from deixis.errors import DeixisError
 from deixis.evaluation.protocol import heldout_episodes
-from deixis.evaluation.referential import bootstrap_ci, build_scenes, referential_targets, wilson
+from deixis.evaluation.referential import (RefTarget, bootstrap_ci, build_scenes, policy_hold_poses,
+                                           referential_targets, wilson)
+from deixis.sim.observations import observation_layout
 
 SEPARATIONS = {"5", "10", "20", "40"}
 
@@ -68,3 +74,42 @@ def test_intervals():
     assert wilson(0, 12)[0] == 0.0 and wilson(12, 12)[1] == 1.0
     lo, hi = bootstrap_ci(np.r_[np.zeros(50), np.ones(50)])
     assert lo < 0.5 < hi and hi - lo < 0.25
+
+
+class SceneWatcher:
+    """Stands still (action 0) and keeps every observation it is given: a policy with 4 context slots."""
+
+    name = "watcher"
+    meta: dict = {}
+
+    def __init__(self, slots=4):
+        self.sim_config = {"mode": "task", "context_objects": slots}
+        self.seen = []
+
+    def act(self, obs, deterministic=True):
+        self.seen.append(obs.copy())
+        return np.zeros((len(obs), N_JOINTS))
+
+
+def test_a_context_aware_policy_is_rolled_out_in_view_of_each_separations_distractors():
+    points = np.random.default_rng(3).uniform([1.0, -1.0, 0.8], [2.5, 1.0, 1.8], size=(6, 3))
+    targets = [RefTarget(f"t{i}", p, "left" if p[1] > 0 else "right", 0.3, 9, False) for i, p in enumerate(points)]
+    scenes = build_scenes(targets)
+    watcher = SceneWatcher()
+    poses, info = policy_hold_poses(watcher, targets, scenes)
+    assert set(poses) == set(scenes) and info["rollouts"] == 4
+    assert all(isinstance(p, Pose) and p.body_pos.shape[0] == 6 for p in poses.values())
+    steps = max(t.steps for t in targets)
+    assert len(watcher.seen) == 4 * steps
+    context = observation_layout(False, 4)["context"]
+    root = humanoid().standing_root()[0]
+    for first_obs, scene_list in zip(watcher.seen[::steps], scenes.values()):
+        slots = first_obs[:, context].reshape(6, 4, 4)
+        assert np.all(slots[..., 3] == 1.0)  # every slot holds a distractor
+        # At rest the root stands at the origin facing +x: the heading frame is the world's, shifted by the root.
+        world = slots[..., :3] + root
+        np.testing.assert_allclose(world, np.stack([s.distractors for s in scene_list]), atol=0.03)
+    blind, _ = policy_hold_poses(SceneWatcher(slots=0), targets, scenes)
+    assert isinstance(blind, Pose)  # a policy blind to the scene: one rollout, one pose for every scene
+    with pytest.raises(DeixisError, match="at most 2"):
+        policy_hold_poses(SceneWatcher(slots=2), targets, scenes)

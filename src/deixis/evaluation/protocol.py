@@ -248,10 +248,15 @@ def policy_env(policy: Policy, num_envs: int, nthread: int = 1):
     return PointingVecEnv(num_envs=num_envs, clips=None, config=config, autoreset=False)
 
 
-def reset_at_rest(env, targets: np.ndarray, hands: list[str], durations: np.ndarray) -> tuple[np.ndarray, dict]:
-    """Start every env of ``env`` from the rest pose, env i pointing at targets[i] with hands[i] for durations[i] s."""
-    return env.reset(seed=0, options={"init": "rest", "target": np.asarray(targets, float),
-                                      "hand": np.array(hands, dtype=object), "duration": np.asarray(durations, float)})
+def reset_at_rest(env, targets: np.ndarray, hands: list[str], durations: np.ndarray,
+                  context: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+    """Start every env of ``env`` from the rest pose, env i pointing at targets[i] with hands[i] for durations[i] s;
+    ``context`` (N, k, 3): the distractors each env's policy observes (envs with context slots only)."""
+    options = {"init": "rest", "target": np.asarray(targets, float), "hand": np.array(hands, dtype=object),
+               "duration": np.asarray(durations, float)}
+    if context is not None:
+        options["context"] = np.asarray(context, float)
+    return env.reset(seed=0, options=options)
 
 
 def _rule_angles(env, body_pos: np.ndarray, targets: np.ndarray, hands: list[str]) -> dict[str, np.ndarray]:
@@ -266,14 +271,15 @@ def _rule_angles(env, body_pos: np.ndarray, targets: np.ndarray, hands: list[str
 
 
 def rollout_from_rest(policy: Policy, targets: np.ndarray, hands: list[str], durations: np.ndarray,
-                      steps: np.ndarray, nthread: int = 1) -> Rollout:
-    """Run ``policy`` deterministically from the rest pose, env i with targets[i], hands[i] for steps[i] steps."""
+                      steps: np.ndarray, nthread: int = 1, context: np.ndarray | None = None) -> Rollout:
+    """Run ``policy`` deterministically from the rest pose, env i with targets[i], hands[i] for steps[i] steps
+    (and, for a policy with context slots, the distractors ``context[i]`` in view)."""
     n = len(targets)
     env = policy_env(policy, n, nthread)
     steps = np.asarray(steps, int)
     n_steps = int(steps.max())
     try:
-        obs, info = reset_at_rest(env, targets, hands, durations)
+        obs, info = reset_at_rest(env, targets, hands, durations, context)
         rewards = np.full((n, n_steps + 1), np.nan)
         angles = np.full((n, n_steps + 1), np.nan)
         rule_angles = {rule: np.full((n, n_steps + 1), np.nan) for rule in RULES}

@@ -14,7 +14,10 @@ target stands among distractors? (docs/design.md, "Referential accuracy").
   apex it is 1-3 degrees off, and the apex lies in the annotated hold of all 12 test movements.
 - **Scenes**: per target and separation (5, 10, 20, 40 degrees as seen from the rest pose's eye) K = 4
   distractors evenly spread around the eye -> target axis at distances jittered +-10% (``deixis.context``),
-  seeded per target and separation; every row (policies, ground truth) is judged on the same scenes.
+  seeded per target and separation; every row (policies, ground truth) is judged on the same scenes. A
+  policy that observes distractors (``sim.context_objects`` > 0) is rolled out once per separation with that
+  scene's distractors in its observation, and judged on the pose it holds in view of them; a policy blind to
+  the scene is rolled out once and its one pose judged against every scene.
 - **Observers**: ``arm``, ``eye``, ``bayes`` (``deixis.observer``, literature defaults) from one viewpoint
   (default ``facing``).
 - **Numbers** per row, observer and separation: accuracy (the observer's choice is the target), legibility
@@ -142,11 +145,19 @@ def apex_index(fingertip: np.ndarray) -> int:
     return int(np.argmax(np.linalg.norm(fingertip - fingertip[0], axis=-1)))
 
 
-def hold_poses_of_policy(policy: Policy, targets: list[RefTarget], nthread: int = 1) -> tuple[Pose, dict]:
-    """Roll ``policy`` out from rest to every target at once (one env each); its pose at each hold."""
+def context_slots(policy: Policy) -> int:
+    """How many distractors ``policy`` observes (0: it never sees the scene)."""
+    return int(policy.sim_config.get("context_objects", 0) or 0)
+
+
+def hold_poses_of_policy(policy: Policy, targets: list[RefTarget], nthread: int = 1,
+                         context: np.ndarray | None = None) -> tuple[Pose, dict]:
+    """Roll ``policy`` out from rest to every target at once (one env each); its pose at each hold.
+    ``context`` (N, k, 3): the distractors in each env's observation (policies with context slots)."""
     h = humanoid()
     roll = rollout_from_rest(policy, np.stack([t.target for t in targets]), [t.hand for t in targets],
-                             np.array([t.duration for t in targets]), np.array([t.steps for t in targets]), nthread)
+                             np.array([t.duration for t in targets]), np.array([t.steps for t in targets]), nthread,
+                             context)
     q = roll.qpos  # (N, T + 1, 35), held at its last value after an episode ended
     every = h.fk(q[..., 0:3], q[..., 3:7], q[..., 7:])
     hold = np.array([apex_index(every.site_pos[i, : t.steps + 1, h.site(f"{t.hand}_fingertip")])
@@ -194,14 +205,49 @@ def _errors(pose: Pose, hands: list[str], targets: np.ndarray, view: str) -> dic
     return out
 
 
-def _scores(pose: Pose, hands: list[str], scenes: dict[float, list], view: str) -> dict:
+def _scores(poses: Pose | dict[float, Pose], hands: list[str], scenes: dict[float, list], view: str) -> dict:
+    """Accuracy and legibility per observer and separation; ``poses``: one pose per target for every scene, or
+    per separation the poses held in view of that separation's scenes (context-aware policies)."""
     out: dict[str, dict] = {}
     for observer in OBSERVERS:
         out[observer] = {}
         for sep, scene_list in scenes.items():
+            pose = poses[sep] if isinstance(poses, dict) else poses
             correct, legib = read(pose, hands, scene_list, observer, view)
             out[observer][str(int(round(sep)))] = score(correct, legib)
     return out
+
+
+def _concat(poses: list[Pose]) -> Pose:
+    return Pose(*(np.concatenate([getattr(p, f) for p in poses]) for f in ("body_pos", "body_rot", "site_pos",
+                                                                            "site_rot")))
+
+
+def policy_hold_poses(policy: Policy, targets: list[RefTarget], scenes: dict[float, list], nthread: int = 1
+                      ) -> tuple[Pose | dict[float, Pose], dict]:
+    """The policy's hold poses: one rollout for a policy blind to the scene, else one per separation, each
+    target with that scene's distractors in the policy's observation (what it would see at that separation)."""
+    slots = context_slots(policy)
+    if slots == 0:
+        return hold_poses_of_policy(policy, targets, nthread)
+    poses, infos = {}, []
+    for sep, scene_list in scenes.items():
+        distractors = np.stack([s.distractors for s in scene_list])
+        if distractors.shape[1] > slots:
+            raise DeixisError(f"the scenes hold {distractors.shape[1]} distractors but the policy observes at most "
+                              f"{slots}; evaluate with at most {slots} distractors")
+        poses[sep], info = hold_poses_of_policy(policy, targets, nthread, distractors)
+        infos.append(info)
+    merged = {key: float(np.mean([i[key] for i in infos])) for key in infos[0]}
+    return poses, {**merged, "rollouts": len(infos), "scene_in_observation": True}
+
+
+def _pooled(poses: Pose | dict[float, Pose], hands: list[str], targets: np.ndarray
+            ) -> tuple[Pose, list[str], np.ndarray]:
+    """Poses, hands and targets for reading errors: per-separation poses pooled, their targets repeated."""
+    if not isinstance(poses, dict):
+        return poses, hands, targets
+    return _concat(list(poses.values())), hands * len(poses), np.concatenate([targets] * len(poses))
 
 
 def evaluate_referential(policies: list[Policy], names: list[str], episodes: list[EvalEpisode], out_dir: Path,
@@ -230,13 +276,15 @@ def evaluate_referential(policies: list[Policy], names: list[str], episodes: lis
         say(f"referential [{i}/{len(policies)}] {name}: rolling out to {len(targets)} targets at once "
             f"({len(recorded)} recorded, {len(targets) - len(recorded)} region)")
         t0 = time.perf_counter()
-        pose, info = hold_poses_of_policy(policy, targets, nthread)
-        results[name] = _scores(pose, hands, scenes, view)
-        results_recorded[name] = _scores(_take(pose, np.array(recorded, int)), rec_hands, rec_scenes, view) \
-            if recorded else {}
-        errors[name] = {"all": _errors(pose, hands, all_targets, view),
-                        **({"recorded": _errors(_take(pose, np.array(recorded, int)), rec_hands, rec_targets, view)}
-                           if recorded else {})}
+        poses, info = policy_hold_poses(policy, targets, scenes, nthread)
+        rec = np.array(recorded, int)
+        rec_poses = ({sep: _take(p, rec) for sep, p in poses.items()} if isinstance(poses, dict)
+                     else _take(poses, rec))
+        results[name] = _scores(poses, hands, scenes, view)
+        results_recorded[name] = _scores(rec_poses, rec_hands, rec_scenes, view) if recorded else {}
+        errors[name] = {"all": _errors(*_pooled(poses, hands, all_targets), view)}
+        if recorded:
+            errors[name]["recorded"] = _errors(*_pooled(rec_poses, rec_hands, rec_targets), view)
         timing[name] = round(time.perf_counter() - t0, 2)
         rollouts[name] = info
         say(f"referential [{i}/{len(policies)}] {name}: done in {timing[name]:.1f} s")
