@@ -10,8 +10,8 @@ from deixis.body import N_JOINTS, Pose, humanoid
 from deixis.cli import main
 from deixis.errors import DeixisError
 from deixis.evaluation.protocol import heldout_episodes
-from deixis.evaluation.referential import (RefTarget, bootstrap_ci, build_scenes, policy_hold_poses,
-                                           referential_targets, wilson)
+from deixis.evaluation.referential import (RefTarget, bootstrap_ci, build_scenes, gesture_features,
+                                           policy_hold_poses, referential_targets, wilson)
 from deixis.sim.observations import observation_layout
 
 SEPARATIONS = {"5", "10", "20", "40"}
@@ -39,6 +39,10 @@ def test_evaluate_referential_writes_the_documented_layout(synthetic_dataset, tm
     assert data["results_recorded"]["dm4"]["arm"]["40"]["n"] == 12
     assert data["targets"] == {**data["targets"], "total": 14, "recorded": 12, "region": 2}
     assert data["viewpoint"]["name"] == "facing"
+    assert set(data["gesture"]) == {"ground truth", "dm4"} and set(data["gesture"]["dm4"]) == {"all", "recorded"}
+    assert data["gesture"]["dm4"]["all"]["any"]["n"] == 14  # blind to the scene: one gesture for every separation
+    assert data["gesture"]["ground truth"]["recorded"]["any"]["n"] == 12
+    assert "How the gestures are made" in (out / "referential.md").read_text()
     assert "Table V" in (out / "referential.md").read_text()
     assert "referential.md" in (out / "tables.md").read_text()
     assert (out / "referential.png").stat().st_size > 10_000
@@ -113,3 +117,18 @@ def test_a_context_aware_policy_is_rolled_out_in_view_of_each_separations_distra
     assert isinstance(blind, Pose)  # a policy blind to the scene: one rollout, one pose for every scene
     with pytest.raises(DeixisError, match="at most 2"):
         policy_hold_poses(SceneWatcher(slots=2), targets, scenes)
+
+
+def test_gesture_features_of_a_hand_made_stroke():
+    # The fingertip rises along +x to 0.6 m from a fixed shoulder in 5 cm steps, stays, and comes back in 10 cm
+    # steps: 16 samples at 0.6 m (the last rising one, 14 held, the first returning one), all others >= 5 cm off.
+    dt = 1 / 30
+    reach = np.concatenate([np.linspace(0.1, 0.6, 11), np.full(14, 0.6), np.linspace(0.6, 0.1, 6)])
+    tip = np.stack([reach, np.zeros_like(reach), np.full_like(reach, 1.4)], axis=1)
+    shoulder = np.tile([0.0, 0.0, 1.4], (len(reach), 1))
+    eye = np.tile([0.0, 0.0, 1.4 + 0.6 * np.tan(np.radians(20))], (len(reach), 1))  # 20 deg above the arm line
+    g = gesture_features(shoulder, eye, tip, dt)
+    assert g["arm_extension_m"] == pytest.approx(0.6)
+    assert g["arm_eye_angle_deg"] == pytest.approx(20.0)
+    assert g["apex_time_s"] == pytest.approx(10 * dt)  # the first step at full reach
+    assert g["hold_s"] == pytest.approx(16 * dt)

@@ -150,6 +150,40 @@ def context_slots(policy: Policy) -> int:
     return int(policy.sim_config.get("context_objects", 0) or 0)
 
 
+#: The fingertip "holds" while it stays within this distance (m) of where it is at the apex.
+HOLD_RADIUS_M = 0.03
+GESTURE_FEATURES = ("arm_extension_m", "arm_eye_angle_deg", "apex_time_s", "hold_s")
+
+
+def gesture_features(shoulder: np.ndarray, eye: np.ndarray, tip: np.ndarray, dt: float) -> dict[str, float]:
+    """How one gesture (positions (T, 3) over time) is made, at its apex: the shoulder -> fingertip distance,
+    the angle between the arm line and the eye line through the fingertip (0: the arm lies on the eye line),
+    when the apex comes, and how long the fingertip stays within ``HOLD_RADIUS_M`` of it."""
+    i = apex_index(tip)
+    arm, sight = tip[i] - shoulder[i], tip[i] - eye[i]
+    cos = np.dot(arm, sight) / max(np.linalg.norm(arm) * np.linalg.norm(sight), 1e-12)
+    near = np.linalg.norm(tip - tip[i], axis=-1) < HOLD_RADIUS_M
+    return {"arm_extension_m": float(np.linalg.norm(arm)), "arm_eye_angle_deg": float(np.degrees(np.arccos(
+        np.clip(cos, -1.0, 1.0)))), "apex_time_s": float(i * dt), "hold_s": float(near.sum() * dt)}
+
+
+def _gesture_of(sequence: Pose, hands: list[str], steps: list[int], dt: float) -> list[dict[str, float]]:
+    """gesture_features of each of N sequences (Pose arrays (N, T, ...)), sequence i over its first steps[i] + 1."""
+    h = humanoid()
+    out = []
+    for i, (hand, n) in enumerate(zip(hands, steps)):
+        out.append(gesture_features(sequence.body_pos[i, : n + 1, h.body(f"{hand}_shoulder")],
+                                    sequence.site_pos[i, : n + 1, h.site("eye")],
+                                    sequence.site_pos[i, : n + 1, h.site(f"{hand}_fingertip")], dt))
+    return out
+
+
+def summarize_gestures(gestures: list[dict[str, float]]) -> dict[str, float]:
+    """Medians of each gesture feature, and n."""
+    return {**{k: round(float(np.median([g[k] for g in gestures])), 3) for k in GESTURE_FEATURES},
+            "n": len(gestures)}
+
+
 def hold_poses_of_policy(policy: Policy, targets: list[RefTarget], nthread: int = 1,
                          context: np.ndarray | None = None) -> tuple[Pose, dict]:
     """Roll ``policy`` out from rest to every target at once (one env each); its pose at each hold.
@@ -167,22 +201,28 @@ def hold_poses_of_policy(policy: Policy, targets: list[RefTarget], nthread: int 
                 every.site_rot[rows, hold])
     rewards = np.where(np.isfinite(roll.rewards), roll.rewards, -np.inf)
     info = {"r_max_mean": float(np.mean(rewards.max(axis=1))), "r_at_hold_mean": float(np.mean(rewards[rows, hold])),
-            "fall_rate": float(np.mean(roll.fell)), "hold_time_s_mean": float(np.mean(hold) * roll.dt)}
+            "fall_rate": float(np.mean(roll.fell)), "hold_time_s_mean": float(np.mean(hold) * roll.dt),
+            "gestures": _gesture_of(every, [t.hand for t in targets], [t.steps for t in targets], roll.dt)}
     return pose, info
 
 
-def hold_poses_of_recordings(episodes: list[EvalEpisode], dt: float = 1.0 / CONTROL_HZ) -> Pose:
-    """The recorded movements' poses at their hold (the same rule as for policies, sampled at the control rate)."""
+def hold_poses_of_recordings(episodes: list[EvalEpisode], dt: float = 1.0 / CONTROL_HZ
+                             ) -> tuple[Pose, list[dict[str, float]]]:
+    """The recorded movements' poses at their hold (the same rule as for policies, sampled at the control rate),
+    and each movement's gesture_features."""
     h = humanoid()
-    frames = []
+    frames, gestures = [], []
     for ep in episodes:
         times = np.arange(int(np.floor(ep.duration / dt + 1e-9)) + 1) * dt
         sampled = ep.reference.sample(times)
-        tips = h.fk(*sampled).site_pos[:, h.site(f"{ep.hand}_fingertip")]
+        every = h.fk(*sampled)
+        tips = every.site_pos[:, h.site(f"{ep.hand}_fingertip")]
         i = apex_index(tips)
         frames.append(tuple(x[i : i + 1] for x in sampled))
+        gestures.append(gesture_features(every.body_pos[:, h.body(f"{ep.hand}_shoulder")],
+                                         every.site_pos[:, h.site("eye")], tips, dt))
     root_pos, root_quat, joints = (np.concatenate([f[i] for f in frames]) for i in range(3))
-    return h.fk(root_pos, root_quat, joints)
+    return h.fk(root_pos, root_quat, joints), gestures
 
 
 def reading_errors_deg(pose: Pose, hands: list[str], targets: np.ndarray, observer: str, view: str) -> np.ndarray:
@@ -238,8 +278,17 @@ def policy_hold_poses(policy: Policy, targets: list[RefTarget], scenes: dict[flo
                               f"{slots}; evaluate with at most {slots} distractors")
         poses[sep], info = hold_poses_of_policy(policy, targets, nthread, distractors)
         infos.append(info)
-    merged = {key: float(np.mean([i[key] for i in infos])) for key in infos[0]}
-    return poses, {**merged, "rollouts": len(infos), "scene_in_observation": True}
+    merged = {key: float(np.mean([i[key] for i in infos])) for key in infos[0] if key != "gestures"}
+    return poses, {**merged, "rollouts": len(infos), "scene_in_observation": True,
+                   "gestures": {sep: i["gestures"] for sep, i in zip(scenes, infos)}}
+
+
+def _gesture_rows(gestures: list | dict, index: list[int] | None = None) -> dict[str, dict]:
+    """gesture summaries keyed by separation ("any": a policy blind to the scene gestures alike for all)."""
+    pick = (lambda g: g) if index is None else (lambda g: [g[i] for i in index])
+    if isinstance(gestures, dict):
+        return {str(int(round(sep))): summarize_gestures(pick(g)) for sep, g in gestures.items()}
+    return {"any": summarize_gestures(pick(gestures))}
 
 
 def _pooled(poses: Pose | dict[float, Pose], hands: list[str], targets: np.ndarray
@@ -267,7 +316,8 @@ def evaluate_referential(policies: list[Policy], names: list[str], episodes: lis
     rec_targets = all_targets[recorded]
     results, results_recorded, rollouts, timing, errors = {}, {}, {}, {}, {}
     start = time.perf_counter()
-    gt_pose = hold_poses_of_recordings(episodes[: len(recorded)])
+    gt_pose, gt_gestures = hold_poses_of_recordings(episodes[: len(recorded)])
+    gestures = {GROUND_TRUTH: {"recorded": _gesture_rows(gt_gestures)}}
     results_recorded[GROUND_TRUTH] = _scores(gt_pose, rec_hands, rec_scenes, view)
     errors[GROUND_TRUTH] = {"recorded": _errors(gt_pose, rec_hands, rec_targets, view)}
     results[GROUND_TRUTH] = results_recorded[GROUND_TRUTH]
@@ -286,7 +336,9 @@ def evaluate_referential(policies: list[Policy], names: list[str], episodes: lis
         if recorded:
             errors[name]["recorded"] = _errors(*_pooled(rec_poses, rec_hands, rec_targets), view)
         timing[name] = round(time.perf_counter() - t0, 2)
-        rollouts[name] = info
+        gestures[name] = {"all": _gesture_rows(info["gestures"]),
+                          **({"recorded": _gesture_rows(info["gestures"], recorded)} if recorded else {})}
+        rollouts[name] = {k: v for k, v in info.items() if k != "gestures"}
         say(f"referential [{i}/{len(policies)}] {name}: done in {timing[name]:.1f} s")
     box = region_box()
     vp = viewpoint(view)
@@ -309,6 +361,12 @@ def evaluate_referential(policies: list[Policy], names: list[str], episodes: lis
         "results": results,
         "results_recorded": results_recorded,
         "reading_error_deg": errors,
+        "gesture": gestures,
+        "gesture_note": f"medians over the targets of each gesture at its apex: arm_extension_m shoulder -> "
+                        f"fingertip, arm_eye_angle_deg between the arm line and the eye line through the "
+                        f"fingertip, apex_time_s from the start, hold_s the time the fingertip stays within "
+                        f"{HOLD_RADIUS_M * 100:.0f} cm of its apex position; per separation for policies that "
+                        f"observe the distractors (any: the same gesture for every separation)",
         "rollouts": rollouts,
         "seconds": timing,
     }
@@ -349,6 +407,16 @@ def table_v(payload: dict) -> str:
             lines.append(f"| {name} | {which} ({n}) | {observer} | " + " | ".join(cells) + " |")
         cells = [_cell(res["bayes"][s], "legibility") for s in seps]
         lines.append(f"| {name} | {which} ({n}) | bayes legibility | " + " | ".join(cells) + " |")
+    lines += ["", "**How the gestures are made** (medians at the apex; per separation where the policy observes "
+              "the distractors)", "",
+              "| model | targets | separation | arm extension (m) | arm-eye angle (°) | apex at (s) | hold (s) |",
+              "|---|---|---|---|---|---|---|"]
+    for name, by_targets in payload.get("gesture", {}).items():
+        for which, by_sep in by_targets.items():
+            for sep, g in by_sep.items():
+                lines.append(f"| {name} | {which} ({g['n']}) | {sep if sep == 'any' else sep + '°'} | "
+                             f"{g['arm_extension_m']:.2f} | {g['arm_eye_angle_deg']:.1f} | {g['apex_time_s']:.2f} | "
+                             f"{g['hold_s']:.2f} |")
     provenance = "SYNTHETIC dataset (not the paper's recordings)" if payload["synthetic_data"] else "imported recordings"
     lines += ["", f"Targets from the {provenance}: \"recorded\" = the {t['recorded']} held-out movements' targets "
               f"(the only ones with a ground truth), \"all\" = those plus {t['region']} targets drawn from the front "
@@ -357,7 +425,9 @@ def table_v(payload: dict) -> str:
               f"eye; the pose read is {payload['pose_read']}. Observer viewpoint: {vp['name']} ({vp['note']}). "
               "Accuracy: the observer picks the target (95% CI: Wilson); legibility: the bayes observer's "
               "posterior of the target (95% CI: bootstrap). For the deterministic arm and eye readers legibility "
-              "equals accuracy."]
+              "equals accuracy. Gestures: arm extension = shoulder -> fingertip; arm-eye angle = between the arm "
+              "line and the eye line through the fingertip (0: the arm lies on the eye line); hold = time the "
+              f"fingertip stays within {HOLD_RADIUS_M * 100:.0f} cm of its apex position."]
     return "\n".join(lines) + "\n"
 
 
