@@ -6,10 +6,12 @@ import argparse
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from deixis.experiments import experiment_names
+
     p = sub.add_parser("train", help="train a pointing policy (PPO, DeepMimic or AMP) for an experiment",
-                       description="Train a policy for an experiment: a bundled name (dm4, dm16, dm32, dm16-wr, "
-                                   "amp-fr, context, quick) or a YAML file. Writes checkpoint.pt, policy.pt, tb/ "
-                                   "(TensorBoard) and summary.json into --out. Ctrl-C saves; --resume continues.")
+                       description=f"Train a policy for an experiment: a bundled name ({', '.join(experiment_names())}"
+                                   ") or a YAML file. Writes checkpoint.pt, policy.pt, tb/ (TensorBoard) and "
+                                   "summary.json into --out. Ctrl-C saves; --resume continues.")
     p.add_argument("config", metavar="CONFIG", help="experiment name or YAML path")
     p.add_argument("--out", default=None, help="output folder (default: runs/<experiment name>)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
