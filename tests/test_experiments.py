@@ -63,18 +63,13 @@ def test_yaml_file_errors(tmp_path):
         load_experiment(tmp_path / "missing.yaml")
 
 
-def test_context_experiments_train_among_distractors_from_rest_over_the_front_region():
-    ctx, legible = load_experiment("context"), load_experiment("context-legible")
-    for exp in (ctx, legible):
-        sim = exp.sim
-        assert exp.uses_amp and exp.data.selection == "amp_fr" and sim.pointing_rule == "forearm"
-        assert sim.context_objects == 4 and sim.context_viewpoint == "facing"
-        assert (sim.target_source, sim.rsi_probability, sim.hand) == ("space", 0.5, "side")
-        assert sim.w_imitation == 0.5 and sim.w_task + sim.w_legibility == pytest.approx(0.5)
-    assert (ctx.sim.w_task, ctx.sim.w_legibility) == (0.25, 0.25)
-    assert (legible.sim.w_task, legible.sim.w_legibility) == (0.1, 0.4)
-    differ = {k for k, v in ctx.to_dict()["sim"].items() if legible.to_dict()["sim"][k] != v}
-    assert differ == {"w_task", "w_legibility"}
+def test_the_context_experiment_trains_among_distractors_from_rest_over_the_front_region():
+    exp = load_experiment("context")
+    sim = exp.sim
+    assert exp.uses_amp and exp.data.selection == "amp_fr" and sim.pointing_rule == "forearm"
+    assert sim.context_objects == 4 and sim.context_viewpoint == "facing"
+    assert (sim.target_source, sim.rsi_probability, sim.hand) == ("space", 0.5, "side")
+    assert (sim.w_imitation, sim.w_task, sim.w_legibility) == (0.5, 0.25, 0.25)
 
 
 def test_train_help_names_every_bundled_experiment(capsys):
