@@ -1,13 +1,16 @@
-"""Batched physics views and heading-frame observations of the pointing environment."""
+"""Batched physics views and heading-frame observations of the pointing environment, physics-step stability,
+and PD damping outside the torque limits (``SimConfig.pd_unclamped_damping``)."""
 
 import mujoco
 import numpy as np
+import pytest
 
 from deixis import transforms as tf
 from deixis.body import humanoid
-from deixis.sim import PointingVecEnv, SimConfig
+from deixis.errors import DeixisError
+from deixis.sim import ActionMap, PointingVecEnv, SimConfig
 from deixis.sim.demo_clips import pointing_clip
-from deixis.sim.physics import BatchPhysics
+from deixis.sim.physics import BatchPhysics, build_model
 
 
 def _moving_state(seed=0):
@@ -80,7 +83,9 @@ def test_default_physics_survives_wild_random_actions():
     rng = np.random.default_rng(0)
     failures = {}
     for name, physics in {"default": {}, "coarse": {"timestep": 1 / 120, "substeps": 4},
-                          "too coarse": {"timestep": 1 / 60, "substeps": 2}}.items():
+                          "too coarse": {"timestep": 1 / 60, "substeps": 2},
+                          "too coarse, unclamped damping": {"timestep": 1 / 60, "substeps": 2,
+                                                            "pd_unclamped_damping": 0.5}}.items():
         env = PointingVecEnv(32, clips, SimConfig(**physics))
         env.reset(seed=0)
         for _ in range(150):
@@ -89,3 +94,98 @@ def test_default_physics_survives_wild_random_actions():
         env.close()
     assert failures["default"] == 0 and failures["coarse"] == 0
     assert failures["too coarse"] > 0  # the check can see a blow-up
+    # What blew 1/60 s up was saturation chatter (below): with half of kv outside the torque limits it holds.
+    assert failures["too coarse, unclamped damping"] == 0
+
+
+def test_unclamped_damping_moves_that_share_of_kv_to_the_joints():
+    base, moved = build_model(1 / 240), build_model(1 / 240, 0.5)
+    kv = -base.actuator_biasprm[:, 2]
+    dofs = base.jnt_dofadr[base.actuator_trnid[:, 0]]
+    assert kv.min() > 0 and np.allclose(-moved.actuator_biasprm[:, 2], 0.5 * kv)
+    assert np.allclose(moved.dof_damping[dofs], base.dof_damping[dofs] + 0.5 * kv)
+    # Gains and torque limits stay: the torque is unchanged wherever no actuator saturates.
+    assert np.array_equal(moved.actuator_gainprm, base.actuator_gainprm)
+    assert np.array_equal(moved.actuator_biasprm[:, :2], base.actuator_biasprm[:, :2])
+    assert np.array_equal(moved.actuator_forcerange, base.actuator_forcerange)
+    env = PointingVecEnv(1, None, SimConfig(pd_unclamped_damping=0.5))
+    assert np.array_equal(env.physics.model.dof_damping, moved.dof_damping)
+    assert np.array_equal(PointingVecEnv(1).physics.model.dof_damping, base.dof_damping)
+
+
+@pytest.mark.parametrize("value", [-0.1, 1.5, float("nan"), "0.5"])
+def test_unclamped_damping_must_be_a_fraction(value):
+    with pytest.raises(DeixisError, match="sim.pd_unclamped_damping must be"):
+        SimConfig(pd_unclamped_damping=value)
+
+
+def _floating(timestep, unclamped_damping):
+    """The humanoid in the air with neither gravity nor contacts: only its PD actuators act."""
+    model = build_model(timestep, unclamped_damping)
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_GRAVITY | mujoco.mjtDisableBit.mjDSBL_CONTACT
+    data = mujoco.MjData(model)
+    h = humanoid()
+    data.qpos[:] = h.qpos(np.array([0.0, 0.0, 5.0]), np.array([1.0, 0.0, 0.0, 0.0]), h.rest_pose())
+    data.ctrl[:] = h.rest_pose()
+    return model, data
+
+
+def test_a_saturated_joint_keeps_the_moved_damping_in_the_implicit_step():
+    # MuJoCo drops a saturated actuator's kv from d(force)/d(qvel) (the implicit step's damping); passive
+    # joint damping stays. If MuJoCo ever kept it, pd_unclamped_damping would no longer be needed.
+    damping = {}
+    for share in (0.0, 0.5):
+        model, data = _floating(1 / 240, share)
+        ankle = model.actuator("right_ankle_y").id
+        dof = model.jnt_dofadr[model.actuator_trnid[ankle, 0]]
+        data.ctrl[ankle] += 0.5  # kp 400 * 0.5 rad = 200 N m, over the 90 N m limit
+        mujoco.mj_step(model, data)
+        assert data.actuator_force[ankle] == pytest.approx(model.actuator_forcerange[ankle, 1])
+        deriv = np.zeros((model.nv, model.nv))
+        mujoco.mju_sparse2dense(deriv, data.qDeriv, model.D_rownnz, model.D_rowadr, model.D_colind)
+        damping[share] = -deriv[dof, dof]
+    kv = -build_model(1 / 240).actuator_biasprm[ankle, 2]
+    assert damping[0.0] == pytest.approx(1.0)  # the joint's own damping only
+    assert damping[0.5] == pytest.approx(1.0 + 0.5 * kv)
+
+
+def _ankle_speed_under_noisy_targets(timestep, unclamped_damping, control_steps=60):
+    """RMS ankle speed (rad/s) of the floating humanoid under std-0.2 action noise around the rest pose."""
+    model, data = _floating(timestep, unclamped_damping)
+    h, actions, rng = humanoid(), ActionMap(0.1), np.random.default_rng(0)
+    ankles = [i for i, name in enumerate(h.joint_names) if "ankle" in name]
+    speeds = []
+    for _ in range(control_steps):
+        data.ctrl[:] = actions.to_targets(0.2 * rng.standard_normal(28))
+        for _ in range(round(1 / 30 / timestep)):
+            mujoco.mj_step(model, data)
+            speeds.append(data.qvel[6:][ankles])
+    return float(np.sqrt(np.mean(np.square(speeds))))
+
+
+def test_unclamped_damping_removes_saturation_chatter_at_a_coarse_step():
+    fine = _ankle_speed_under_noisy_targets(1 / 480, 0.5)
+    coarse_clamped = _ankle_speed_under_noisy_targets(1 / 120, 0.0)
+    coarse_unclamped = _ankle_speed_under_noisy_targets(1 / 120, 0.5)
+    assert coarse_clamped > 3 * coarse_unclamped  # torques flipping between the limits every step
+    assert coarse_unclamped == pytest.approx(fine, rel=0.2)  # converged: the step no longer matters
+
+
+def test_pd_tracking_at_1_120_s_with_unclamped_damping_stays_up_like_the_default():
+    clips = [pointing_clip("right", elevation=1.5), pointing_clip("left", elevation=1.2, abduction=0.5)]
+    imitation = {}
+    for name, physics in {"default": {}, "coarse": {"timestep": 1 / 120, "substeps": 4,
+                                                    "pd_unclamped_damping": 0.5}}.items():
+        env = PointingVecEnv(2, clips, SimConfig(**physics), autoreset=False)
+        env.reset(seed=0, options={"clip": [0, 1], "init": "start"})
+        rewards = []
+        for _ in range(1000):
+            rows = env.reference.frames(env.clip_id, env.ref_time + env.control_dt)
+            *_, terminated, truncated, info = env.step(env.action_for_pose(env.reference.qpos[rows, 7:]))
+            assert not terminated.any(), name
+            rewards.append(info["reward_imitation"])
+            if truncated.all():
+                break
+        assert truncated.all(), name
+        imitation[name] = np.mean(rewards)
+    assert imitation["default"] > 0.9 and imitation["coarse"] == pytest.approx(imitation["default"], abs=0.01)

@@ -135,7 +135,9 @@ def describe(policy, onnx_name: str) -> dict[str, Any]:
         "control": {"rate_hz": round(1.0 / config.control_dt, 6), "control_dt_s": config.control_dt,
                     "physics_timestep_s": config.timestep, "substeps": config.substeps,
                     "pd": "the targets are held for substeps physics steps of MuJoCo's position actuators "
-                          "(deixis/body/humanoid.xml)"},
+                          "(deixis/body/humanoid.xml); a fraction pd_unclamped_damping of each actuator's kv "
+                          "acts as joint damping outside its torque limit",
+                    "pd_unclamped_damping": config.pd_unclamped_damping},
         "policy": {
             "experiment": policy.name, "source": policy.source, "mode": config.mode,
             "samples": meta.get("samples"), "iterations": meta.get("iterations"), "seed": meta.get("seed"),

@@ -2,7 +2,8 @@
 
 Defaults follow docs/design.md ("Simulation and learning"): 30 Hz control, 1/240 s physics with 8 substeps, DeepMimic's imitation weights and
 scales, the paper's pointing reward on the forearm rule, and w_I / w_G = 0.7 / 0.3. (1/120 s x 4 is stable and
-twice as fast, but DM-32 did not learn to balance on it: README, "Simulation".)
+twice as fast, but DM-32 did not learn to balance on it: README, "Simulation"; torque-saturation chatter, which
+grows with the step, is why it tracks noisy actions worse: see pd_unclamped_damping.)
 """
 
 from __future__ import annotations
@@ -36,6 +37,14 @@ class SimConfig:
     timestep: float = 1.0 / 240.0
     substeps: int = 8  # control period = timestep * substeps (1/30 s by default)
     nthread: int = 1  # threads of MuJoCo's batch pool (0 = all CPUs)
+    # Fraction of each PD actuator's damping kv moved out of its torque limit into the joint's passive damping:
+    # the torque becomes clip(kp e - (1 - f) kv v, +-limit) - f kv v, the same as today (f = 0) until a joint
+    # saturates. Why: MuJoCo's implicit integrators drop a saturated actuator's kv from the implicit step, so a
+    # saturated joint is integrated explicitly and its torque flips between the limits every physics step
+    # (velocity chatter of about dt * limit / inertia). That chatter grows with the timestep and is why
+    # 1/120 s x 4 tracks noisy actions worse (README, "Simulation"); f = 0.5 keeps half of kv implicit through
+    # saturation, which removes it at every step tried (1/480 to 1/60 s; benchmarks/physics_candidates.py).
+    pd_unclamped_damping: float = 0.0
     # ----- actions: target = clip(rest + a * half_width, lo - m, hi + m), m = action_widen * (hi - lo) ------
     action_widen: float = 0.1
     # ----- episodes -------------------------------------------------------------------------------
@@ -99,6 +108,7 @@ class SimConfig:
     # Valid values of every number above (deixis.ranges; NaN, infinity and text are refused everywhere).
     RANGES: ClassVar[dict[str, Range]] = {
         "timestep": Range(0.0, 0.05, low_open=True), "substeps": at_least(1), "nthread": at_least(0),
+        "pd_unclamped_damping": fraction(),
         "action_widen": non_negative(), "rsi_probability": fraction(), "episode_seconds": positive(),
         "amp_episode_seconds": positive(optional=True), "fall_height": positive(), "contact_margin": non_negative(),
         "max_joint_speed": positive(),

@@ -101,7 +101,7 @@ class PointingVecEnv(VectorEnv):
         self.with_phase = cfg.mode == "deepmimic"
         self.reference = ReferenceBank(list(clips)) if clips else None
         self.actions = ActionMap(cfg.action_widen)
-        self.physics = BatchPhysics(num_envs, cfg.timestep, cfg.substeps, cfg.nthread)
+        self.physics = BatchPhysics(num_envs, cfg.timestep, cfg.substeps, cfg.nthread, cfg.pd_unclamped_damping)
         self.control_dt = cfg.control_dt
         self.n_context = cfg.context_objects
         self.layout = observation_layout(self.with_phase, self.n_context)

@@ -11,6 +11,11 @@ loop path.
 Floor contact of a geom is decided geometrically from its pose (the floor is the plane z = 0, and MuJoCo's
 plane-sphere/capsule/box colliders make a contact exactly when the lowest point of the geom is within the
 margin of the plane); that keeps the test vectorised instead of walking each MjData's contact list.
+
+PD damping and torque limits: MuJoCo's implicit integrators leave a saturated actuator's kv out of the implicit
+step, so a saturated joint's damping is explicit and its torque flips between the limits from one physics step
+to the next; ``build_model(..., unclamped_damping)`` moves a share of kv to the joint's passive damping, which
+stays implicit (``SimConfig.pd_unclamped_damping``).
 """
 
 from __future__ import annotations
@@ -25,11 +30,30 @@ _VEL = mujoco.mjtStage.mjSTAGE_VEL
 _NONE = mujoco.mjtStage.mjSTAGE_NONE
 
 
-def build_model(timestep: float) -> mujoco.MjModel:
-    """The humanoid's MjModel with the configured physics timestep (a private copy; the shared one stays)."""
+def build_model(timestep: float, unclamped_damping: float = 0.0) -> mujoco.MjModel:
+    """The humanoid's MjModel with the configured physics timestep and share of PD damping outside the torque
+    limits (``SimConfig.pd_unclamped_damping``); a private copy, the shared one stays."""
     model = mujoco.MjModel.from_xml_string(asset_xml())
     model.opt.timestep = timestep
+    if unclamped_damping:
+        move_damping_out_of_torque_limits(model, unclamped_damping)
     return model
+
+
+def move_damping_out_of_torque_limits(model: mujoco.MjModel, fraction: float) -> None:
+    """Move ``fraction`` of each position actuator's damping kv to its joint's passive damping, in place.
+
+    Unsaturated, the joint torque is unchanged (kp e - kv v either way). Saturated, MuJoCo's implicit step keeps
+    the moved part (passive damping stays in its velocity derivative) while it drops the actuator's own kv.
+    """
+    joint = mujoco.mjtTrn.mjTRN_JOINT
+    if (np.any(model.actuator_trntype != joint) or not np.allclose(model.actuator_gear[:, 0], 1.0)
+            or np.any(model.actuator_biastype != mujoco.mjtBias.mjBIAS_AFFINE)):
+        raise ValueError("moving PD damping needs position actuators on joints with gear 1")
+    kv = -model.actuator_biasprm[:, 2]
+    dofs = model.jnt_dofadr[model.actuator_trnid[:, 0]]
+    np.add.at(model.dof_damping, dofs, fraction * kv)
+    model.actuator_biasprm[:, 2] = -(1.0 - fraction) * kv
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -42,10 +66,12 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 class BatchPhysics:
-    """N simulations of the humanoid; ``step(ctrl)`` runs ``substeps`` mj_steps for each on ``nthread`` threads."""
+    """N simulations of the humanoid; ``step(ctrl)`` runs ``substeps`` mj_steps for each on ``nthread`` threads
+    (``unclamped_damping``: see ``build_model``)."""
 
-    def __init__(self, n: int, timestep: float, substeps: int, nthread: int = 1) -> None:
-        self.model = build_model(timestep)
+    def __init__(self, n: int, timestep: float, substeps: int, nthread: int = 1,
+                 unclamped_damping: float = 0.0) -> None:
+        self.model = build_model(timestep, unclamped_damping)
         self.n = n
         self.substeps = substeps
         self.batch = mjbatch.Batch(self.model, n, nthread, persistent=True)
