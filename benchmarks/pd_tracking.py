@@ -1,5 +1,6 @@
 """Plain PD tracking of the reference clips (no learning): does the simulated body complete them upright, and
-with what imitation reward, at the default physics step (1/240 s x 8) and at 1/120 s x 4?
+with what imitation reward, at the default physics step (1/240 s x 8), at 1/120 s x 4, and at 1/150 s x 5 and
+1/120 s x 4 with half of the PD damping outside the torque limits (``SimConfig.pd_unclamped_damping`` 0.5)?
 
 Each env starts at its clip's frame 0 (``init="start"``, the reference's own state) and, every control step,
 gets as action the reference's joint angles one control step ahead (``env.action_for_pose``), as
@@ -18,8 +19,8 @@ training starts most episodes); Gaussian noise of that std, in normalised action
 space, [-1, 1]), is added to the PD-tracking action every step (then clipped to [-1, 1] by the env), seeded
 (``--seed``). It reports the fraction of episodes that end in a fall before the clip's end, and the mean
 episode length. Prints one row per set and physics step and writes
-benchmarks/results/pd_tracking.json. About 20 s without noise, about a minute with ``--noise 0.2`` (all three
-sets, 8 episodes per clip) on one core.
+benchmarks/results/pd_tracking.json. About 10 s per physics setting without noise, about 30 s with ``--noise 0.2``
+(all three sets, 8 episodes per clip), on one core.
 
     .venv/bin/python benchmarks/pd_tracking.py [--sets dm32-bundled test single] [--noise 0.2]
         [--episodes 8] [--seed 0] [--out FILE]
@@ -37,7 +38,14 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-PHYSICS = {"1/240 s x 8": (1.0 / 240.0, 8), "1/120 s x 4": (1.0 / 120.0, 4)}
+# Physics settings compared (SimConfig fields); pd_unclamped_damping 0.5 removes the saturation chatter that
+# coarse steps suffer from (SimConfig, benchmarks/physics_candidates.py).
+PHYSICS = {"1/240 s x 8": {"timestep": 1.0 / 240.0, "substeps": 8},
+           "1/120 s x 4": {"timestep": 1.0 / 120.0, "substeps": 4},
+           "1/150 s x 5, unclamped damping 0.5": {"timestep": 1.0 / 150.0, "substeps": 5,
+                                                  "pd_unclamped_damping": 0.5},
+           "1/120 s x 4, unclamped damping 0.5": {"timestep": 1.0 / 120.0, "substeps": 4,
+                                                  "pd_unclamped_damping": 0.5}}
 SETS = ("dm32-bundled", "test", "single")
 
 
@@ -64,14 +72,16 @@ def clip_set(ds, name: str) -> tuple[list, list[str], dict]:
 
 
 def track(clips: list, timestep: float, substeps: int, noise: float = 0.0, episodes: int = 1,
-          seed: int = 0, init: str = "start") -> dict:
+          seed: int = 0, init: str = "start", **sim) -> dict:
     """Run ``episodes`` PD-tracking episodes of every clip (all in one batch), from frame 0 (``init="start"``)
-    or from a random frame of the clip in its reference state (``init="rsi"``), to the clip's end."""
+    or from a random frame of the clip in its reference state (``init="rsi"``), to the clip's end. ``sim``: other
+    SimConfig fields (e.g. ``pd_unclamped_damping``)."""
     from deixis.sim import PointingVecEnv, SimConfig
 
     n_clips = len(clips)
     n = n_clips * episodes
-    env = PointingVecEnv(n, clips, SimConfig(timestep=timestep, substeps=substeps, nthread=1), autoreset=False)
+    config = SimConfig(timestep=timestep, substeps=substeps, nthread=1, **sim)
+    env = PointingVecEnv(n, clips, config, autoreset=False)
     clip_of = np.tile(np.arange(n_clips), episodes)
     env.reset(seed=seed, options={"clip": clip_of, "init": init})
     start_time = env.ref_time.copy()
@@ -80,7 +90,7 @@ def track(clips: list, timestep: float, substeps: int, noise: float = 0.0, episo
     alive = np.ones(n, dtype=bool)
     fell = np.zeros(n, dtype=bool)
     blown = np.zeros(n, dtype=bool)
-    imitation = []
+    imitation, velocity_term, joint_speed_sq = [], [], []
     for _ in range(10_000):
         rows = env.reference.frames(env.clip_id, env.ref_time + env.control_dt)
         action = env.action_for_pose(env.reference.qpos[rows, 7:])
@@ -88,6 +98,8 @@ def track(clips: list, timestep: float, substeps: int, noise: float = 0.0, episo
             action = action + noise * rng.standard_normal(action.shape)
         *_, terminated, truncated, info = env.step(action)
         imitation.append(np.where(alive, info["reward_imitation"], np.nan))
+        velocity_term.append(np.where(alive, info["reward_velocity"], np.nan))
+        joint_speed_sq.append(np.where(alive[:, None], env.physics.qvel[:, 6:] ** 2, np.nan))
         fell |= alive & info["fell"]
         blown |= alive & info["physics_failure"]
         ended = alive & (terminated | truncated)
@@ -104,6 +116,10 @@ def track(clips: list, timestep: float, substeps: int, noise: float = 0.0, episo
             "mean_episode_s": round(float(survived.mean()), 3),
             "mean_time_to_fall_s": round(float(survived[failed].mean()), 3) if failed.any() else None,
             "mean_imitation": round(float(per_clip.mean()), 4), "min_imitation": round(float(per_clip.min()), 4),
+            # The imitation reward's joint-velocity term and the RMS joint speed (rad/s) over the steps run:
+            # torque-saturation chatter shows in both.
+            "mean_velocity_term": round(float(np.nanmean(velocity_term)), 4),
+            "joint_speed_rms": round(float(np.sqrt(np.nanmean(joint_speed_sq))), 3),
             "failed_clip_index": sorted({int(i) for i in clip_of[failed]}),
             "per_clip_imitation": [round(float(v), 4) for v in per_clip]}
 
@@ -130,21 +146,21 @@ def main() -> None:
     for name in args.sets:
         clips, names, notes = clip_set(ds, name)
         sets[name] = {"movements": names, **notes}
-        for label, (dt, sub) in PHYSICS.items():
-            r = track(clips, dt, sub)
+        for label, physics in PHYSICS.items():
+            r = track(clips, **physics)
             r["failed_movements"] = [names[i] for i in r.pop("failed_clip_index")]
             rows.append({"set": name, "physics": label, "noise": 0.0, "init": "start", "clips": len(clips), **r})
             for init in ("start", "rsi") if args.noise else ():
-                r = track(clips, dt, sub, noise=args.noise, episodes=args.episodes, seed=args.seed, init=init)
+                r = track(clips, **physics, noise=args.noise, episodes=args.episodes, seed=args.seed, init=init)
                 r["failed_movements"] = [names[i] for i in r.pop("failed_clip_index")]
                 rows.append({"set": name, "physics": label, "noise": args.noise, "init": init,
                              "clips": len(clips), **r})
 
-    print(f"{'set':<13} {'physics':<12} {'noise':>5} {'init':>5} {'episodes':>8} {'upright':>9} {'falls':>6} "
+    print(f"{'set':<13} {'physics':<36} {'noise':>5} {'init':>5} {'episodes':>8} {'upright':>9} {'falls':>6} "
           f"{'ep. s':>6} {'r_I mean':>8} {'r_I min':>8}  failed")
     for r in rows:
         failed = ", ".join(r["failed_movements"]) if not r["noise"] else f"{len(r['failed_movements'])} clips"
-        print(f"{r['set']:<13} {r['physics']:<12} {r['noise']:>5.2f} {r['init']:>5} {r['episodes']:>8} "
+        print(f"{r['set']:<13} {r['physics']:<36} {r['noise']:>5.2f} {r['init']:>5} {r['episodes']:>8} "
               f"{r['completed']:>4}/{r['episodes']:<4} {r['fall_fraction']:>6.1%} {r['mean_episode_s']:>6.2f} "
               f"{r['mean_imitation']:>8.3f} "
               f"{r['min_imitation']:>8.3f}  {failed}")
