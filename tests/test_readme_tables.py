@@ -2,8 +2,11 @@
 dataset), Tables III-IV (`deixis evaluate` of the bundled policies on the synthetic test split) and the table of
 bundled policies (`benchmarks/training_table.py`). `tools/refresh_readme_tables.py` regenerates them.
 
-On the CPU the README names (model and torch's kernel level) every digit must match; elsewhere (AVX2 and AVX-512
-kernels round differently, and a rollout amplifies the last bit) every number must lie within 10% or 0.02."""
+The tables are made from the default dataset, the shipped copy (``default_dataset()``), as the commands make them:
+the generator's own output differs in its last bits between CPU types and MuJoCo versions, and a rollout
+amplifies them (regenerated on an AMD EPYC with MuJoCo 4.2, dm16's jerk moved 17%). On the CPU the README
+names (model and torch's kernel level) every digit must match; elsewhere (AVX2 and AVX-512 kernels round
+differently) every number must lie within 10% or 0.02 (one unit of the printed digits)."""
 
 import importlib.util
 import re
@@ -12,6 +15,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from deixis.default_data import default_dataset
 from deixis.evaluation.runner import evaluate
 from deixis.provenance import cpu_model
 from deixis.rl.policy import bundled_policies, load_policy
@@ -47,7 +51,13 @@ def assert_same_table(produced: str, machine: str, expected: str) -> None:
     # Another CPU type: the same rows and words, every number close.
     assert NUMBER.sub("#", produced).strip() == NUMBER.sub("#", expected).strip()
     for got, want in zip(NUMBER.findall(produced), NUMBER.findall(expected)):
-        assert abs(float(got) - float(want)) <= max(0.02, 0.1 * abs(float(want))), (got, want)
+        assert abs(float(got) - float(want)) <= max(0.02, 0.1 * abs(float(want))) + 1e-9, (got, want)
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    """The default dataset, as ``deixis evaluate`` and ``deixis analyze`` open it (the shipped copy)."""
+    return default_dataset(progress=False)
 
 
 def block_for(prefix: str) -> tuple[str, str]:
@@ -57,26 +67,25 @@ def block_for(prefix: str) -> tuple[str, str]:
     return blocks[found[0]]
 
 
-def test_tables_iii_iv_are_what_deixis_evaluate_prints(tmp_path, synthetic_dataset):
+def test_tables_iii_iv_are_what_deixis_evaluate_prints(tmp_path, shipped):
     names = bundled_policies()
     machine, expected = block_for(f"deixis evaluate {' '.join(names)}")
-    result = evaluate([load_policy(n) for n in names], synthetic_dataset, tmp_path)
+    result = evaluate([load_policy(n) for n in names], shipped, tmp_path)
     assert_same_table(result.paths["markdown"].read_text(), machine, expected)
 
 
-def test_training_table_is_what_its_script_prints(tmp_path, capsys, monkeypatch, synthetic_dataset):
+def test_training_table_is_what_its_script_prints(tmp_path, capsys, shipped):
     script = load_script("benchmarks/training_table.py")
-    monkeypatch.setattr(script, "default_dataset", lambda progress=False: synthetic_dataset)
     assert script.main(["--out", str(tmp_path / "t.json")]) == 0
     machine, expected = block_for(".venv/bin/python benchmarks/training_table.py")
     assert_same_table(capsys.readouterr().out, machine, expected)
 
 
-def test_tables_i_ii_are_what_deixis_analyze_prints(synthetic_dataset):
+def test_tables_i_ii_are_what_deixis_analyze_prints(shipped):
     from deixis.analysis import tables as tb
     from deixis.analysis.report import analyze_dataset
 
-    data = tb.build_tables(analyze_dataset(synthetic_dataset, progress=False))
+    data = tb.build_tables(analyze_dataset(shipped, progress=False))
     machine, expected = block_for("deixis analyze")
     assert_same_table(tb.tables_i_ii_markdown(data), machine, expected)
 
