@@ -25,7 +25,7 @@ from deixis.experiments import Experiment
 from deixis.fileio import write_text_atomic
 from deixis.rl.policy import bundled_policies, bundled_summary_file, load_policy
 
-ORDER = ("anywhere", "dm32", "amp-fr", "dm16-wr", "dm16", "dm4")
+ORDER = ("anywhere", "context", "dm32", "amp-fr", "dm16-wr", "dm16", "dm4")
 HEADER = ("| config | settings | samples | training time | r_I (clips) | r_G (clips) | falls (clips) | held-out split "
           "| held-out r_max | held-out r_mean | held-out falls |\n"
           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
@@ -51,6 +51,8 @@ def settings(config: dict) -> str:
     reward = "style" if sim["mode"] == "amp" else "imitation"
     if sim["w_task"] > 0:
         reward += " + pointing" + ("" if sim.get("pointing_rule", "forearm") == "forearm" else " (eye-fingertip)")
+    if sim.get("w_legibility", 0) > 0:
+        reward += " + legibility"
     return f"{reward}; std {ppo['init_std']:g}, Adam {ppo['learning_rate']:g}".replace("0.0001", "1e-4").replace(
         "0.0003", "3e-4")
 

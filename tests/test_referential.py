@@ -132,3 +132,26 @@ def test_gesture_features_of_a_hand_made_stroke():
     assert g["arm_eye_angle_deg"] == pytest.approx(20.0)
     assert g["apex_time_s"] == pytest.approx(10 * dt)  # the first step at full reach
     assert g["hold_s"] == pytest.approx(16 * dt)
+
+
+def test_point_among_distractors_reports_what_a_facing_observer_reads():
+    from deixis.context import angles_at, rest_eye
+    from deixis.evaluation.single import parse_distractors, point
+
+    target = np.array([2.0, -0.5, 1.4])
+    watcher = SceneWatcher()
+    default = parse_distractors(None, watcher, target, "right")  # 4 placed 10 degrees from the target
+    assert default.shape == (4, 3)
+    np.testing.assert_allclose(np.degrees(angles_at(rest_eye(), target, default)), 10.0, atol=1e-6)
+    result, _ = point(watcher, target, "right", 0.3, default)
+    assert result.distractors == default.tolist() and 0.0 <= result.legibility <= 1.0
+    # The scene reached the policy's observation.
+    slots = watcher.seen[0][0, observation_layout(False, 4)["context"]].reshape(4, 4)
+    np.testing.assert_allclose(slots[:, :3] + humanoid().standing_root()[0], default, atol=0.03)
+    assert parse_distractors(None, SceneWatcher(slots=0), target, "right") is None
+    with pytest.raises(DeixisError, match="does not observe distractors"):
+        parse_distractors([[2.0, 0.0, 1.4]], SceneWatcher(slots=0), target, "right")
+    with pytest.raises(DeixisError, match="at most 2 distractors"):
+        parse_distractors([[2.0, 0.0, 1.4]] * 3, SceneWatcher(slots=2), target, "right")
+    with pytest.raises(DeixisError, match="finite"):
+        parse_distractors([[2.0, float("nan"), 1.4]], watcher, target, "right")

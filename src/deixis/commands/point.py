@@ -1,5 +1,7 @@
 """``deixis point --target X Y Z``: run a bundled (or given) policy toward one target and print its precision,
-measured under the policy's own pointing rule (forearm, or eye-fingertip)."""
+measured under the policy's own pointing rule (forearm, or eye-fingertip). A policy that observes distractors
+(``context``) points among the ``--distractor`` objects, or 4 placed 10 degrees from the target, and the
+output adds how an observer facing it reads the gesture."""
 
 from __future__ import annotations
 
@@ -17,6 +19,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--policy", default=None, help=POLICY_HELP)
     p.add_argument("--duration", type=float, default=None,
                    help="episode length in seconds, over 0.2 and at most 60 (default: 2.4)")
+    p.add_argument("--distractor", nargs=3, type=float, action="append", metavar=("X", "Y", "Z"),
+                   help="another object near the target (repeat for more; policies trained with distractors "
+                        "only; default for them: 4 at 10 degrees from the target)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=run)
 
@@ -24,14 +29,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import json
 
-    from deixis.evaluation.single import default_hand, parse_duration, parse_target, point
+    from deixis.evaluation.single import default_hand, parse_distractors, parse_duration, parse_target, point
     from deixis.pointing import RULE_RAYS, angle_label, rule_label
     from deixis.rl.policy import default_policy_name, load_policy
 
     target = parse_target(args.target)
     duration = parse_duration(args.duration)
     policy = load_policy(args.policy or default_policy_name())
-    result, _ = point(policy, target, args.hand or default_hand(target), duration)
+    hand = args.hand or default_hand(target)
+    distractors = parse_distractors(args.distractor, policy, target, hand)
+    result, _ = point(policy, target, hand, duration, distractors)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:
@@ -44,4 +51,9 @@ def run(args: argparse.Namespace) -> int:
               f"({variant} variant; {top} = the ray exactly on target)")
         print(f"  {angle_label(rule)} there = {result.angle_deg_at_best:.1f} deg at t = {result.time_of_best_s:.2f} s")
         print(f"  fell: {'yes' if result.fell else 'no'}")
+        if result.distractors is not None:
+            given = "given" if args.distractor else "4 placed 10 deg from the target, seed 0"
+            print(f"  among {len(result.distractors)} distractors ({given}): an observer facing the character "
+                  f"(bayes) {'picks the target' if result.observer_picks_target else 'picks a distractor'}, "
+                  f"legibility {result.legibility:.2f} at the apex")
     return 0

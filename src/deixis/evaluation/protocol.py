@@ -234,6 +234,16 @@ class Rollout:
     rule_angles: dict[str, np.ndarray] = field(default_factory=dict)
 
 
+def apex_index(fingertip: np.ndarray) -> int:
+    """The hold: the step at which the fingertip (T, 3) is farthest from where it started (the stroke's apex)."""
+    return int(np.argmax(np.linalg.norm(fingertip - fingertip[0], axis=-1)))
+
+
+def context_slots(policy: Policy) -> int:
+    """How many distractors ``policy`` observes (0: it never sees the scene)."""
+    return int(policy.sim_config.get("context_objects", 0) or 0)
+
+
 def policy_rule(policy: Policy) -> str:
     """The pointing rule ``policy`` trained under, and is measured and drawn under (one of ``pointing.RULES``);
     a policy file from before rules were chosen trained under the forearm rule."""

@@ -38,7 +38,8 @@ import numpy as np
 from deixis.body import Pose, humanoid
 from deixis.context import DEFAULT_DISTRACTORS, DISTANCE_JITTER, SEPARATIONS_DEG, make_scene, rest_eye
 from deixis.errors import DeixisError
-from deixis.evaluation.protocol import CONTROL_HZ, EvalEpisode, Policy, rollout_from_rest
+from deixis.evaluation.protocol import (CONTROL_HZ, EvalEpisode, Policy, apex_index, context_slots,
+                                        rollout_from_rest)
 from deixis.evaluation.report import GROUND_TRUTH
 from deixis.evaluation.single import DEFAULT_DURATION_S, default_hand
 from deixis.fileio import atomic_path, write_text_atomic
@@ -138,16 +139,6 @@ def score(correct: np.ndarray, legib: np.ndarray) -> dict:
     k = int(np.sum(correct))
     return {"accuracy": k / n if n else float("nan"), "legibility": float(np.mean(legib)) if n else float("nan"),
             "ci95": {"accuracy": wilson(k, n), "legibility": bootstrap_ci(legib)}, "n": n}
-
-
-def apex_index(fingertip: np.ndarray) -> int:
-    """The hold: the step at which the fingertip (T, 3) is farthest from where it started (the stroke's apex)."""
-    return int(np.argmax(np.linalg.norm(fingertip - fingertip[0], axis=-1)))
-
-
-def context_slots(policy: Policy) -> int:
-    """How many distractors ``policy`` observes (0: it never sees the scene)."""
-    return int(policy.sim_config.get("context_objects", 0) or 0)
 
 
 #: The fingertip "holds" while it stays within this distance (m) of where it is at the apex.

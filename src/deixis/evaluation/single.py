@@ -1,5 +1,6 @@
-"""One target, one policy: run a policy from rest toward a user-given target, report its precision, and
-find the recorded movement nearest to that target (for a ghost in videos)."""
+"""One target, one policy: run a policy from rest toward a user-given target, report its precision (and, for a
+policy that observes distractors, how legible its gesture is among them), and find the recorded movement
+nearest to that target (for a ghost in videos)."""
 
 from __future__ import annotations
 
@@ -7,9 +8,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from deixis.body import HANDS
+from deixis.body import HANDS, humanoid
 from deixis.errors import DeixisError
-from deixis.evaluation.protocol import Policy, Rollout, control_steps, policy_rule, rollout_from_rest
+from deixis.evaluation.protocol import (Policy, Rollout, apex_index, context_slots, control_steps, policy_rule,
+                                        rollout_from_rest)
 from deixis.motion.clip import MotionClip
 from deixis.pointing import theta_hat
 from deixis.sim.goals import side_hands
@@ -18,6 +20,9 @@ from deixis.sim.goals import side_hands
 DEFAULT_DURATION_S = 2.4
 #: Episode lengths ``--duration`` accepts (s): over the shortest that shows a movement, at most a minute.
 DURATION_RANGE_S = (0.2, 60.0)
+#: The scene a policy that observes distractors points in when the user names none: 4 distractors 10 degrees
+#: from the target as seen from the eye (seed 0), the separation where legibility starts to matter.
+DEFAULT_SCENE_SEPARATION_DEG = 10.0
 
 
 @dataclass
@@ -32,6 +37,11 @@ class PointResult:
     fell: bool
     #: the rule of ``angle_deg_at_best`` (and of the reward): the policy's own (``pointing.RULES``)
     pointing_rule: str = "forearm"
+    #: the distractors in the policy's view (world, m), None for a policy blind to them; with them, the ``bayes``
+    #: observer's (facing) posterior of the target at the gesture's apex, and whether it picks the target
+    distractors: list[list[float]] | None = None
+    legibility: float | None = None
+    observer_picks_target: bool | None = None
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -63,16 +73,58 @@ def default_hand(target: np.ndarray) -> str:
     return HANDS[int(side_hands(np.asarray(target, float)[None])[0])]
 
 
-def point(policy: Policy, target: np.ndarray, hand: str, duration: float = DEFAULT_DURATION_S) -> tuple[PointResult, Rollout]:
+def parse_distractors(values: list[list[float]] | None, policy: Policy, target: np.ndarray, hand: str
+                      ) -> np.ndarray | None:
+    """The distractors (k, 3) ``policy`` points among: the given ones, else for a policy that observes distractors
+    the default scene around ``target``; None for a policy blind to them (refused if some are given)."""
+    from deixis.context import make_scene
+
+    slots = context_slots(policy)
+    if values:
+        if slots == 0:
+            raise DeixisError(f"policy {policy.name!r} does not observe distractors (it trained without them); "
+                              "drop --distractor, or use a policy trained with sim.context_objects, e.g. context")
+        objects = np.asarray(values, float)
+        if not np.all(np.isfinite(objects)):
+            raise DeixisError("--distractor needs three finite numbers X Y Z in metres")
+        if len(objects) > slots:
+            raise DeixisError(f"policy {policy.name!r} observes at most {slots} distractors, got {len(objects)}")
+        return objects
+    if slots == 0:
+        return None
+    return make_scene(target, DEFAULT_SCENE_SEPARATION_DEG, min(4, slots), seed=0, hand=hand).distractors
+
+
+def point(policy: Policy, target: np.ndarray, hand: str, duration: float = DEFAULT_DURATION_S,
+          distractors: np.ndarray | None = None) -> tuple[PointResult, Rollout]:
+    """Run ``policy`` from rest toward ``target`` (among ``distractors`` (k, 3), for a policy that observes them)."""
     steps = control_steps(duration)
-    roll = rollout_from_rest(policy, target[None], [hand], np.array([duration]), np.array([steps]))
+    roll = rollout_from_rest(policy, target[None], [hand], np.array([duration]), np.array([steps]),
+                             context=None if distractors is None else distractors[None])
     rewards = roll.rewards[0]
     best = int(np.nanargmax(rewards))
     angle = float(roll.angles[0, best])
     result = PointResult(policy.name, [float(v) for v in target], hand, float(rewards[best]),
                          float(np.degrees(angle)), float(theta_hat(angle)), best * roll.dt, bool(roll.fell[0]),
                          policy_rule(policy))
+    if distractors is not None:
+        result.distractors = np.asarray(distractors, float).tolist()
+        result.legibility, result.observer_picks_target = apex_legibility(roll, target, hand, distractors)
     return result, roll
+
+
+def apex_legibility(roll: Rollout, target: np.ndarray, hand: str, distractors: np.ndarray) -> tuple[float, bool]:
+    """The ``bayes`` observer's (facing) posterior of the target among target + distractors at the gesture's
+    apex (the step the fingertip is farthest from where it started), and whether that is its choice."""
+    from deixis.observer import choice, observe
+
+    h = humanoid()
+    q = roll.qpos[0]
+    every = h.fk(q[:, 0:3], q[:, 3:7], q[:, 7:])
+    i = apex_index(every.site_pos[:, h.site(f"{hand}_fingertip")])
+    pose = h.fk(q[i : i + 1, 0:3], q[i : i + 1, 3:7], q[i : i + 1, 7:])
+    posterior = observe(pose, hand, np.vstack([target[None], distractors]), "bayes")
+    return float(posterior[0, 0]), bool(choice(posterior)[0] == 0)
 
 
 def nearest_recorded_movement(target: np.ndarray, hand: str, dataset=None) -> MotionClip | None:
