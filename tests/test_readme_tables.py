@@ -1,6 +1,6 @@
 """The README's result tables are what their commands print: Tables I-II (`deixis analyze` of the default
-dataset), Tables III-IV (`deixis evaluate` of the bundled policies on the synthetic test split) and the table of
-bundled policies (`benchmarks/training_table.py`). `tools/refresh_readme_tables.py` regenerates them.
+dataset), Tables III-IV (`deixis evaluate` of the bundled policies on the synthetic test split), Table V
+(`deixis evaluate ... --referential`) and the table of bundled policies (`benchmarks/training_table.py`). `tools/refresh_readme_tables.py` regenerates them.
 
 The tables are made from the default dataset, the shipped copy (``default_dataset()``), as the commands make them:
 the generator's own output differs in its last bits between CPU types and MuJoCo versions, and a rollout
@@ -60,9 +60,9 @@ def shipped():
     return default_dataset(progress=False)
 
 
-def block_for(prefix: str) -> tuple[str, str]:
+def block_for(prefix: str, referential: bool = False) -> tuple[str, str]:
     blocks = readme_blocks()
-    found = [k for k in blocks if k.startswith(prefix)]
+    found = [k for k in blocks if k.startswith(prefix) and ("--referential" in k) == referential]
     assert len(found) == 1, f"README has no single generated block for {prefix!r}: {list(blocks)}"
     return blocks[found[0]]
 
@@ -72,6 +72,20 @@ def test_tables_iii_iv_are_what_deixis_evaluate_prints(tmp_path, shipped):
     machine, expected = block_for(f"deixis evaluate {' '.join(names)}")
     result = evaluate([load_policy(n) for n in names], shipped, tmp_path)
     assert_same_table(result.paths["markdown"].read_text(), machine, expected)
+
+
+def test_table_v_is_what_deixis_evaluate_referential_prints(tmp_path, shipped):
+    from deixis.evaluation.protocol import heldout_episodes
+    from deixis.evaluation.referential import evaluate_referential
+
+    tool = load_script("tools/refresh_readme_tables.py")
+    command = next(k for k in readme_blocks() if "--referential" in k)
+    names = tool.referential_names(command)
+    assert names and set(names) <= set(bundled_policies())
+    machine, expected = block_for(f"deixis evaluate {' '.join(names)}", referential=True)
+    paths = evaluate_referential([load_policy(n) for n in names], names, heldout_episodes(shipped), tmp_path,
+                                 synthetic=shipped.synthetic)
+    assert_same_table(paths["referential_md"].read_text(), machine, expected)
 
 
 def test_training_table_is_what_its_script_prints(tmp_path, capsys, shipped):

@@ -4,7 +4,8 @@ running what each block names, on this machine, and writing its output in place 
 - ``deixis evaluate NAMES...``: Tables III-IV, the ``tables.md`` of evaluating those bundled policies on the
   default dataset's test split (the block's command is rewritten to name every bundled policy);
 - ``benchmarks/training_table.py``: the table of bundled policies;
-- ``deixis analyze``: Tables I-II of the default dataset, as the command prints them.
+- ``deixis analyze``: Tables I-II of the default dataset, as the command prints them;
+- ``deixis evaluate NAMES... --referential``: Table V, the ``referential.md`` of those policies (as named).
 
 Run from the repository root after bundling or retraining a policy: ``.venv/bin/python tools/refresh_readme_tables.py``.
 ``tests/test_readme_tables.py`` then checks the blocks against what the commands print.
@@ -40,6 +41,23 @@ def tables_iii_iv() -> tuple[str, str]:
         return f"deixis evaluate {' '.join(names)} (its tables.md, verbatim)", result.paths["markdown"].read_text()
 
 
+def table_v(names: list[str]) -> str:
+    from deixis.evaluation.protocol import heldout_episodes
+    from deixis.evaluation.referential import evaluate_referential
+
+    dataset = default_dataset(progress=False)
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = evaluate_referential([load_policy(n) for n in names], names, heldout_episodes(dataset), Path(tmp),
+                                     synthetic=dataset.synthetic)
+        return paths["referential_md"].read_text()
+
+
+def referential_names(command: str) -> list[str]:
+    """The policies a ``deixis evaluate NAMES... --referential`` block names: the words between the two."""
+    words = command.split()
+    return words[2 : words.index("--referential")]
+
+
 def tables_i_ii() -> str:
     from deixis.analysis import tables as tb
     from deixis.analysis.report import analyze_dataset
@@ -65,7 +83,9 @@ def main() -> int:
 
     def replace(m: re.Match) -> str:
         command = m["command"]
-        if command.startswith("deixis evaluate"):
+        if command.startswith("deixis evaluate") and "--referential" in command:
+            body = table_v(referential_names(command))
+        elif command.startswith("deixis evaluate"):
             command, body = tables_iii_iv()
         elif command.startswith("deixis analyze"):
             body = tables_i_ii()
