@@ -250,3 +250,22 @@ def test_time_budget_stops_early_with_a_saved_policy_and_summary(tmp_path, capsy
     assert resumed.train(resume=True)["iterations"] == 6  # the checkpoint was written at the stop
     assert main(["train", "quick", "--minutes", "0", "--out", str(tmp_path / "q")]) == 2
     assert "--minutes must be positive" in capsys.readouterr().err
+
+
+def test_resumes_a_run_saved_before_an_option_existed(tmp_path):
+    # A run saved by an older deixis lacks options added since (here sim.pd_unclamped_damping): they read as
+    # their defaults, the behaviour that run had, and the run continues; a changed value is still refused.
+    from deixis.rl.checkpoint import load_checkpoint, save_checkpoint
+
+    checked_trainer(tiny(iterations=2), tmp_path / "run").train()
+    path = tmp_path / "run" / "checkpoint.pt"
+    state = load_checkpoint(path)
+    del state["experiment"]["sim"]["pd_unclamped_damping"]
+    save_checkpoint(path, state)
+    resumed = checked_trainer(tiny(iterations=3), tmp_path / "run")
+    resumed.train(resume=True)
+    assert resumed.counters.iteration == 3
+    changed = tiny(iterations=4)
+    changed.sim = type(changed.sim)(**{**changed.sim.__dict__, "pd_unclamped_damping": 0.5})
+    with pytest.raises(DeixisError, match="sim"):
+        checked_trainer(changed, tmp_path / "run").train(resume=True)

@@ -209,7 +209,10 @@ class Trainer:
 
     def resume(self) -> None:
         state = load_checkpoint(self.out / CHECKPOINT_FILE)
-        stored, current = _comparable(state["experiment"]), _comparable(self.exp.to_dict())
+        # Resolved through Experiment, so that an option added since the run started reads as its default (the
+        # behaviour the run had), not as a difference.
+        stored = _comparable(Experiment.from_dict(state["experiment"], str(self.out / CHECKPOINT_FILE)).to_dict())
+        current = _comparable(self.exp.to_dict())
         if stored != current:
             changed = sorted(k for k in stored if stored[k] != current.get(k))
             raise DeixisError(f"{self.out / CHECKPOINT_FILE} was trained with a different configuration "
