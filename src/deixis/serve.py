@@ -6,6 +6,10 @@ at the control rate (30 Hz) in real time and poses the character's geoms (MuJoCo
 spheres, from ``geom_xpos``/``geom_xmat``) in the page each step. The gizmo's drag callback hands the new target
 to the running episode (``LiveSession.set_target``), which turns toward it from where it is.
 
+The scene is lit by a sky-and-ground light instead of viser's default HDR environment map, whose prefiltering
+held a software-WebGL page (headless Chromium) for about 10 s before it drew the character
+(``benchmarks/serve_start.py``).
+
 viser is an optional dependency (``pip install 'deixis[serve]'``); ``require_viser`` says so in one line.
 """
 
@@ -31,6 +35,10 @@ HANDS = ("auto", "right", "left")
 TARGET_RGB = (242, 38, 26)  # the target sphere, as in MuJoCo's window (render.add_sphere)
 RAY_RGB = (255, 204, 0)
 FLOOR_RGB = (205, 210, 215)
+#: Sky and ground light in place of viser's default environment map, near its look (the shirt's median colour
+#: 54 99 170 against 83 113 163): a hemisphere light costs nothing to set up, where the map's prefiltering
+#: (PMREM) held a software-WebGL page for ~10 s. viser's default directional lights, and their shadows, stay.
+SKY_RGB, GROUND_RGB, SKY_INTENSITY = (255, 255, 255), (190, 190, 195), 2.2
 GHOST_OPACITY = 0.35
 #: Where the ghost stands, from the character (m): beside it, on its right, so the two do not overlap.
 GHOST_OFFSET = np.array([0.0, -1.1, 0.0])
@@ -228,6 +236,8 @@ class BrowserViewer:
         server = self.server
         scene = server.scene
         scene.set_up_direction("+z")
+        scene.configure_environment_map(None)  # no HDR map: see SKY_RGB
+        scene.add_light_hemisphere("/lights/sky", sky_color=SKY_RGB, ground_color=GROUND_RGB, intensity=SKY_INTENSITY)
         scene.add_grid("/floor/grid", width=12.0, height=12.0, cell_size=0.5, section_size=1.0,
                        plane_color=FLOOR_RGB, plane_opacity=1.0, shadow_opacity=0.3, position=(0.0, 0.0, 0.0005))
         self.character = Character(scene)
