@@ -42,9 +42,12 @@ import numpy as np
 BLANK_PAGE = b"<!doctype html><html><body style='margin:0;background:#1f5eea'>deixis</body></html>"
 TIMEOUT_S = 60.0
 SHIRT_PX, TARGET_PX, RAY_PX = 800, 60, 40
-#: The ray counts as reaching the target when one of its pixels lies this close to the target's centre.
-REACH_PX = 20.0
+#: The ray counts as reaching the target when one of its pixels lies this close to the target's centre: about
+#: 5 degrees of pointing angle in the page's first view (the target 2.6 m from the camera, ~3 mm a pixel there).
+REACH_PX = 50.0
 RAY_LENGTH_PX = 100.0
+#: viser's panel (right) has blue buttons before it is connected: the shirt is looked for left of it.
+PANEL_LEFT_PX = 680
 
 
 def read_rgb(png: bytes) -> np.ndarray:
@@ -64,16 +67,18 @@ def largest_blob(mask: np.ndarray) -> np.ndarray:
 
 
 def first_frame_drawn(image: np.ndarray) -> bool:
-    """viser's orientation axes (red, green, blue, lower left) are in the WebGL canvas: its first frame."""
-    corner = image[-100:, :100]
-    spread = corner.max(-1) - corner.min(-1)
-    return int((spread > 100).sum()) > 100
+    """viser's orientation axes (red, green and blue, lower left) are in the WebGL canvas: its first frame."""
+    r, g, b = (image[-100:, :100, k] for k in range(3))
+    axes = ((r > 180) & (g < 100) & (b < 100), (g > 150) & (r < 100) & (b < 100), (b > 180) & (r < 100) & (g < 150))
+    return all(int(axis.sum()) >= 20 for axis in axes)
 
 
 def character_state(image: np.ndarray) -> tuple[int, bool]:
     """The shirt blob's size (px) and whether the pointing ray reaches the target."""
     r, g, b = image[..., 0], image[..., 1], image[..., 2]
-    shirt = int(largest_blob((b > r + 50) & (b > g + 25) & (b > 120)).sum())  # cloth 0.25 0.40 0.65, shaded
+    cloth = (b > r + 50) & (b > g + 25) & (b > 120)  # 0.25 0.40 0.65, shaded
+    cloth[:, PANEL_LEFT_PX:] = False
+    shirt = int(largest_blob(cloth).sum())
     target = largest_blob((r > 150) & (g < 90) & (b < 90))  # 242 38 26
     ray = (r > 200) & (g > 150) & (b < 100)  # 255 204 0
     ray[-100:, :100] = False  # the orientation axes' yellow centre
@@ -157,6 +162,7 @@ class Browser:
 async def poll(browser: Browser, started: float, marks: dict, wanted: tuple[str, ...], seen) -> None:
     """Screenshots every 0.1 s until each name in ``wanted`` has been seen (``seen(image)``: the names it shows);
     the seconds since ``started`` of the first screenshot that showed each go into ``marks``."""
+    image = None
     while time.perf_counter() - started < TIMEOUT_S and any(name not in marks for name in wanted):
         image = await browser.screenshot()
         now = time.perf_counter() - started  # when the screenshot came back: the browser had drawn it by then
@@ -169,6 +175,10 @@ async def poll(browser: Browser, started: float, marks: dict, wanted: tuple[str,
                                 image.astype(np.uint8))
                 marks.setdefault(name, now)
         await asyncio.sleep(0.1)
+    if image is not None and browser.shots is not None and any(name not in marks for name in wanted):
+        import imageio.v3 as iio
+
+        iio.imwrite(browser.shots / f"{len(list(browser.shots.iterdir())):03d}_timed_out.png", image.astype(np.uint8))
 
 
 def serve_blank_page() -> tuple[http.server.HTTPServer, str]:

@@ -7,7 +7,7 @@ spheres, from ``geom_xpos``/``geom_xmat``) in the page each step. The gizmo's dr
 to the running episode (``LiveSession.set_target``), which turns toward it from where it is.
 
 The scene is lit by a sky-and-ground light instead of viser's default HDR environment map, whose prefiltering
-held a software-WebGL page (headless Chromium) for about 10 s before it drew the character
+held a software-WebGL page (headless Chromium) for 6-10 s before it drew the character
 (``benchmarks/serve_start.py``).
 
 viser is an optional dependency (``pip install 'deixis[serve]'``); ``require_viser`` says so in one line.
@@ -37,7 +37,7 @@ RAY_RGB = (255, 204, 0)
 FLOOR_RGB = (205, 210, 215)
 #: Sky and ground light in place of viser's default environment map, near its look (the shirt's median colour
 #: 54 99 170 against 83 113 163): a hemisphere light costs nothing to set up, where the map's prefiltering
-#: (PMREM) held a software-WebGL page for ~10 s. viser's default directional lights, and their shadows, stay.
+#: (PMREM) held a software-WebGL page for 6-10 s. viser's default directional lights, and their shadows, stay.
 SKY_RGB, GROUND_RGB, SKY_INTENSITY = (255, 255, 255), (190, 190, 195), 2.2
 GHOST_OPACITY = 0.35
 #: Where the ghost stands, from the character (m): beside it, on its right, so the two do not overlap.
