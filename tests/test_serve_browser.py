@@ -51,7 +51,7 @@ def test_the_page_shows_the_character_pointing(tmp_path):
 
                 image = iio.imread(shot)[..., :3].astype(int)
                 r, g, b = image[..., 0], image[..., 1], image[..., 2]
-                # cloth 0.25 0.40 0.65, shaded; while the page still fades its scene in, as pale as 181 199 230.
+                # cloth 0.25 0.40 0.65, shaded (as pale as 181 199 230 where the sky light is brightest).
                 # Left of viser's panel (x >= 689), whose buttons are this blue before the page is connected.
                 shirt = largest_blob(((b > r + 35) & (b > g + 20) & (b > 120))[:, :680])
                 target = largest_blob((r > 150) & (g < 90) & (b < 90))  # 242 38 26 (not the orange of a notice)
