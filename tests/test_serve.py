@@ -184,3 +184,42 @@ def test_capsule_mesh_is_closed_and_faces_outward():
     centres[:, 2] -= np.clip(centres[:, 2], -0.1, 0.1)  # from the capsule's axis
     keep = np.linalg.norm(normals, axis=1) > 1e-12  # the poles' degenerate triangles aside
     assert (np.einsum("ij,ij->i", normals[keep], centres[keep]) > 0).all()
+
+
+def test_a_context_policys_distractors_appear_around_the_target_and_follow_it():
+    pytest.importorskip("viser")
+    from deixis.context import angles_at
+    from deixis.serve import BrowserViewer
+
+    viewer = BrowserViewer("context", host="127.0.0.1", port=free_port(), target=FIRST, policy_names=["context",
+                                                                                                       "amp-fr"])
+    try:
+        viewer.start()
+        deadline = viewer.steps + 3
+        while viewer.steps < deadline:
+            time.sleep(0.01)
+
+        def shown():
+            return np.array([s.position for s in viewer.distractors if s.visible])
+
+        objects = viewer.distractor_positions()
+        assert objects.shape == (4, 3) and np.allclose(shown(), objects)
+        eye = viewer.session.env.physics.site_pos[0, viewer.session.env.physics.model.site("eye").id]
+        # One separation per episode, measured from the eye at reset (the eye has moved a little since).
+        separation = np.degrees(angles_at(eye, FIRST, objects))
+        assert np.min(np.abs(np.median(separation) - np.array([5.0, 10.0, 20.0, 40.0]))) < 2.0
+        assert np.ptp(separation) < 2.0
+        viewer.on_drag(tuple(SECOND))  # a new target: the env redraws the scene around it
+        deadline = viewer.steps + 3
+        while viewer.steps < deadline:
+            time.sleep(0.01)
+        moved = shown()
+        assert len(moved) == 4 and np.linalg.norm(moved.mean(axis=0) - SECOND) < np.linalg.norm(moved.mean(axis=0)
+                                                                                                - FIRST)
+        viewer.set_policy("amp-fr")  # blind to distractors: none shown
+        deadline = viewer.steps + 3
+        while viewer.steps < deadline:
+            time.sleep(0.01)
+        assert len(shown()) == 0 and viewer.distractor_positions().shape == (0, 3)
+    finally:
+        viewer.stop()

@@ -4,7 +4,9 @@ drag with a gizmo.
 A thin shell over ``deixis.viewer.LiveSession``, like MuJoCo's window: a background thread steps the session
 at the control rate (30 Hz) in real time and poses the character's geoms (MuJoCo's boxes, capsules and
 spheres, from ``geom_xpos``/``geom_xmat``) in the page each step. The gizmo's drag callback hands the new target
-to the running episode (``LiveSession.set_target``), which turns toward it from where it is.
+to the running episode (``LiveSession.set_target``), which turns toward it from where it is. A policy that
+observes distractors (``context``) sees the env's scene around the target (redrawn with each new target), and
+the page shows those objects as grey spheres.
 
 The scene is lit by a sky-and-ground light instead of viser's default HDR environment map, whose prefiltering
 held a software-WebGL page (headless Chromium) for 6-10 s before it drew the character
@@ -39,6 +41,7 @@ FLOOR_RGB = (205, 210, 215)
 #: 54 99 170 against 83 113 163): a hemisphere light costs nothing to set up, where the map's prefiltering
 #: (PMREM) held a software-WebGL page for 6-10 s. viser's default directional lights, and their shadows, stay.
 SKY_RGB, GROUND_RGB, SKY_INTENSITY = (255, 255, 255), (190, 190, 195), 2.2
+DISTRACTOR_RGB = (150, 150, 160)
 GHOST_OPACITY = 0.35
 #: Where the ghost stands, from the character (m): beside it, on its right, so the two do not overlap.
 GHOST_OFFSET = np.array([0.0, -1.1, 0.0])
@@ -247,6 +250,11 @@ class BrowserViewer:
         self.gizmo = scene.add_transform_controls("/target", scale=0.45, disable_rotations=True,
                                                   position=tuple(float(v) for v in target))
         scene.add_icosphere("/target/ball", radius=0.06, color=TARGET_RGB, subdivisions=3)
+        from deixis.sim.config import MAX_CONTEXT_OBJECTS
+
+        # As many as any policy may observe, hidden until a policy's scene fills them (policies can be swapped).
+        self.distractors = [scene.add_icosphere(f"/distractors/{k}", radius=0.06, color=DISTRACTOR_RGB,
+                                                subdivisions=2, visible=False) for k in range(MAX_CONTEXT_OBJECTS)]
         self.ray = scene.add_line_segments("/ray", np.zeros((1, 2, 3), np.float32), RAY_RGB, thickness=0.012)
 
         @self.gizmo.on_update
@@ -331,11 +339,27 @@ class BrowserViewer:
             self.character.pose(qpos)
             ray = self.character.ray(session.hand, session.target, session.rule)
             self.ray.points = ray[None].astype(np.float32)
+            self._show_distractors(session)
             if self.ghost_on:
                 self._update_ghost()
             if self.steps % 6 == 0:  # 5 Hz is plenty for text
                 self.readout.content = self.readout_text()
         self.server.flush()
+
+    def distractor_positions(self, session: LiveSession | None = None) -> np.ndarray:
+        """The objects beside the target that the session's policy observes (k, 3), world m; (0, 3) if none."""
+        env = (session or self.session).env
+        if not env.n_context:
+            return np.zeros((0, 3))
+        return env.context[0][env.context_mask[0]]
+
+    def _show_distractors(self, session: LiveSession) -> None:
+        objects = self.distractor_positions(session)
+        for k, sphere in enumerate(self.distractors):
+            if k < len(objects):
+                sphere.position = tuple(float(v) for v in objects[k])
+            if sphere.visible != (k < len(objects)):
+                sphere.visible = k < len(objects)
 
     def _run(self) -> None:
         period = self.session.dt
