@@ -80,3 +80,13 @@ def test_train_help_names_every_bundled_experiment(capsys):
     text = " ".join(capsys.readouterr().out.split()).replace("- ", "-")  # argparse may wrap after a hyphen
     for name in experiment_names():
         assert name in text
+
+
+def test_amp_fr_coarse_is_amp_fr_on_the_coarser_step_with_unclamped_damping():
+    base, coarse = load_experiment("amp-fr").to_dict(), load_experiment("amp-fr-coarse").to_dict()
+    differ = {k for k, v in base["sim"].items() if coarse["sim"][k] != v}
+    assert differ == {"timestep", "substeps", "pd_unclamped_damping"}
+    assert coarse["sim"]["timestep"] * coarse["sim"]["substeps"] == pytest.approx(1 / 30)
+    assert coarse["sim"]["pd_unclamped_damping"] == 0.5
+    assert {k: v for k, v in coarse.items() if k not in ("name", "description", "sim")} == \
+        {k: v for k, v in base.items() if k not in ("name", "description", "sim")}
