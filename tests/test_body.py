@@ -2,7 +2,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from deixis.body import N_JOINTS, humanoid
+from deixis.body import N_JOINTS, Pose, humanoid
 
 
 @pytest.fixture(scope="module")
@@ -83,3 +83,15 @@ def test_pd_hold_of_rest_pose_stands_for_ten_seconds(h):
         heights[i] = d.qpos[2]
     assert np.all(np.isfinite(d.qpos))
     assert np.max(np.abs(heights - z0)) < 0.02
+
+
+def test_poses_index_and_stack_along_their_leading_axes():
+    h = humanoid()
+    root_pos, root_quat = h.standing_root()
+    joints = np.stack([h.rest_pose() + 0.1 * k for k in range(3)])
+    every = h.fk(np.tile(root_pos, (3, 1)), np.tile(root_quat, (3, 1)), joints)
+    one = every[1:2]
+    np.testing.assert_array_equal(one.site_pos, h.fk(root_pos[None], root_quat[None], joints[1:2]).site_pos)
+    stacked = Pose.concatenate([every[2:3], every[0:1]])
+    for field in ("body_pos", "body_rot", "site_pos", "site_rot"):
+        np.testing.assert_array_equal(getattr(stacked, field), getattr(every, field)[[2, 0]])

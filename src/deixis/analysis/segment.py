@@ -60,7 +60,7 @@ from scipy.signal import butter, filtfilt, find_peaks
 
 from deixis import transforms as tf
 from deixis.analysis.roles import DEFAULT_ROLE_MARKERS, MarkerRoles, resolve_roles
-from deixis.body import HANDS, Pose, humanoid
+from deixis.body import HANDS, humanoid
 from deixis.errors import DeixisError
 from deixis.motion.clip import MotionClip, Movement, Target
 from deixis.pointing import eye_ray_angle
@@ -584,7 +584,7 @@ def apex_aim(clip: MotionClip, pose=None):
 
     def aim(m: Movement, target: Target) -> float:
         i = min(int(round(m.rise_end * clip.fps)), clip.n_frames - 1)
-        one = Pose(pose.body_pos[i], pose.body_rot[i], pose.site_pos[i], pose.site_rot[i])
+        one = pose[i]
         return float(eye_ray_angle(one, m.hand, target.position))
 
     return aim

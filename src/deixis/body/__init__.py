@@ -40,6 +40,16 @@ class Pose:
     site_pos: np.ndarray
     site_rot: np.ndarray
 
+    def __getitem__(self, index) -> "Pose":
+        """The poses at ``index`` of the leading axes (``pose[rows]``, ``pose[rows, steps]``, ``pose[i : i + 1]``)."""
+        return Pose(self.body_pos[index], self.body_rot[index], self.site_pos[index], self.site_rot[index])
+
+    @staticmethod
+    def concatenate(poses: "list[Pose]") -> "Pose":
+        """Poses stacked along their leading axis."""
+        return Pose(*(np.concatenate([getattr(p, f) for p in poses]) for f in ("body_pos", "body_rot", "site_pos",
+                                                                                "site_rot")))
+
 
 class Humanoid:
     """Joint layout and kinematics of the deixis humanoid (15 bodies, 28 actuated hinges)."""

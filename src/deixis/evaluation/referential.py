@@ -94,10 +94,6 @@ def build_scenes(targets: list[RefTarget], separations=SEPARATIONS_DEG, k: int =
                   for i, t in enumerate(targets)] for j, sep in enumerate(separations)}
 
 
-def _take(pose: Pose, index: np.ndarray) -> Pose:
-    return Pose(pose.body_pos[index], pose.body_rot[index], pose.site_pos[index], pose.site_rot[index])
-
-
 def read(pose: Pose, hands: list[str], scenes: list, observer: str, view: str) -> tuple[np.ndarray, np.ndarray]:
     """Per target: whether ``observer`` picks the target (N,) and the target's posterior (N,)."""
     n = len(hands)
@@ -106,7 +102,7 @@ def read(pose: Pose, hands: list[str], scenes: list, observer: str, view: str) -
     intended = np.array([s.target_index for s in scenes])
     for hand in sorted(set(hands)):
         idx = np.flatnonzero(np.array(hands) == hand)
-        p = observe(_take(pose, idx), hand, objects[idx], observer, view)
+        p = observe(pose[idx], hand, objects[idx], observer, view)
         correct[idx] = choice(p) == intended[idx]
         legib[idx] = legibility(p, intended[idx])
     return correct, legib
@@ -188,8 +184,7 @@ def hold_poses_of_policy(policy: Policy, targets: list[RefTarget], nthread: int 
     hold = np.array([apex_index(every.site_pos[i, : t.steps + 1, h.site(f"{t.hand}_fingertip")])
                      for i, t in enumerate(targets)])
     rows = np.arange(len(targets))
-    pose = Pose(every.body_pos[rows, hold], every.body_rot[rows, hold], every.site_pos[rows, hold],
-                every.site_rot[rows, hold])
+    pose = every[rows, hold]
     rewards = np.where(np.isfinite(roll.rewards), roll.rewards, -np.inf)
     info = {"r_max_mean": float(np.mean(rewards.max(axis=1))), "r_at_hold_mean": float(np.mean(rewards[rows, hold])),
             "fall_rate": float(np.mean(roll.fell)), "hold_time_s_mean": float(np.mean(hold) * roll.dt),
@@ -209,11 +204,10 @@ def hold_poses_of_recordings(episodes: list[EvalEpisode], dt: float = 1.0 / CONT
         every = h.fk(*sampled)
         tips = every.site_pos[:, h.site(f"{ep.hand}_fingertip")]
         i = apex_index(tips)
-        frames.append(tuple(x[i : i + 1] for x in sampled))
+        frames.append(every[i : i + 1])
         gestures.append(gesture_features(every.body_pos[:, h.body(f"{ep.hand}_shoulder")],
                                          every.site_pos[:, h.site("eye")], tips, dt))
-    root_pos, root_quat, joints = (np.concatenate([f[i] for f in frames]) for i in range(3))
-    return h.fk(root_pos, root_quat, joints), gestures
+    return Pose.concatenate(frames), gestures
 
 
 def reading_errors_deg(pose: Pose, hands: list[str], targets: np.ndarray, observer: str, view: str) -> np.ndarray:
@@ -221,7 +215,7 @@ def reading_errors_deg(pose: Pose, hands: list[str], targets: np.ndarray, observ
     out = np.zeros(len(hands))
     for hand in sorted(set(hands)):
         idx = np.flatnonzero(np.array(hands) == hand)
-        origin, direction = reading_ray(_take(pose, idx), hand, observer, view)
+        origin, direction = reading_ray(pose[idx], hand, observer, view)
         out[idx] = np.degrees(object_angles(origin, direction, targets[idx][:, None, :])[:, 0])
     return out
 
@@ -247,11 +241,6 @@ def _scores(poses: Pose | dict[float, Pose], hands: list[str], scenes: dict[floa
             correct, legib = read(pose, hands, scene_list, observer, view)
             out[observer][str(int(round(sep)))] = score(correct, legib)
     return out
-
-
-def _concat(poses: list[Pose]) -> Pose:
-    return Pose(*(np.concatenate([getattr(p, f) for p in poses]) for f in ("body_pos", "body_rot", "site_pos",
-                                                                            "site_rot")))
 
 
 def policy_hold_poses(policy: Policy, targets: list[RefTarget], scenes: dict[float, list], nthread: int = 1
@@ -287,7 +276,7 @@ def _pooled(poses: Pose | dict[float, Pose], hands: list[str], targets: np.ndarr
     """Poses, hands and targets for reading errors: per-separation poses pooled, their targets repeated."""
     if not isinstance(poses, dict):
         return poses, hands, targets
-    return _concat(list(poses.values())), hands * len(poses), np.concatenate([targets] * len(poses))
+    return Pose.concatenate(list(poses.values())), hands * len(poses), np.concatenate([targets] * len(poses))
 
 
 def evaluate_referential(policies: list[Policy], names: list[str], episodes: list[EvalEpisode], out_dir: Path,
@@ -319,8 +308,7 @@ def evaluate_referential(policies: list[Policy], names: list[str], episodes: lis
         t0 = time.perf_counter()
         poses, info = policy_hold_poses(policy, targets, scenes, nthread)
         rec = np.array(recorded, int)
-        rec_poses = ({sep: _take(p, rec) for sep, p in poses.items()} if isinstance(poses, dict)
-                     else _take(poses, rec))
+        rec_poses = {sep: p[rec] for sep, p in poses.items()} if isinstance(poses, dict) else poses[rec]
         results[name] = _scores(poses, hands, scenes, view)
         results_recorded[name] = _scores(rec_poses, rec_hands, rec_scenes, view) if recorded else {}
         errors[name] = {"all": _errors(*_pooled(poses, hands, all_targets), view)}

@@ -77,7 +77,7 @@ def parse_distractors(values: list[list[float]] | None, policy: Policy, target: 
                       ) -> np.ndarray | None:
     """The distractors (k, 3) ``policy`` points among: the given ones, else for a policy that observes distractors
     the default scene around ``target``; None for a policy blind to them (refused if some are given)."""
-    from deixis.context import make_scene
+    from deixis.context import DEFAULT_DISTRACTORS, make_scene
 
     slots = context_slots(policy)
     if values:
@@ -92,7 +92,8 @@ def parse_distractors(values: list[list[float]] | None, policy: Policy, target: 
         return objects
     if slots == 0:
         return None
-    return make_scene(target, DEFAULT_SCENE_SEPARATION_DEG, min(4, slots), seed=0, hand=hand).distractors
+    return make_scene(target, DEFAULT_SCENE_SEPARATION_DEG, min(DEFAULT_DISTRACTORS, slots), seed=0,
+                      hand=hand).distractors
 
 
 def point(policy: Policy, target: np.ndarray, hand: str, duration: float = DEFAULT_DURATION_S,
@@ -122,8 +123,7 @@ def apex_legibility(roll: Rollout, target: np.ndarray, hand: str, distractors: n
     q = roll.qpos[0]
     every = h.fk(q[:, 0:3], q[:, 3:7], q[:, 7:])
     i = apex_index(every.site_pos[:, h.site(f"{hand}_fingertip")])
-    pose = h.fk(q[i : i + 1, 0:3], q[i : i + 1, 3:7], q[i : i + 1, 7:])
-    posterior = observe(pose, hand, np.vstack([target[None], distractors]), "bayes")
+    posterior = observe(every[i : i + 1], hand, np.vstack([target[None], distractors]), "bayes")
     return float(posterior[0, 0]), bool(choice(posterior)[0] == 0)
 
 
