@@ -74,18 +74,13 @@ def test_tables_iii_iv_are_what_deixis_evaluate_prints(tmp_path, shipped):
     assert_same_table(result.paths["markdown"].read_text(), machine, expected)
 
 
-def test_table_v_is_what_deixis_evaluate_referential_prints(tmp_path, shipped):
-    from deixis.evaluation.protocol import heldout_episodes
-    from deixis.evaluation.referential import evaluate_referential
-
+def test_table_v_is_what_deixis_evaluate_referential_prints(shipped):
     tool = load_script("tools/refresh_readme_tables.py")
     command = next(k for k in readme_blocks() if "--referential" in k)
     names = tool.referential_names(command)
     assert names and set(names) <= set(bundled_policies())
     machine, expected = block_for(f"deixis evaluate {' '.join(names)}", referential=True)
-    paths = evaluate_referential([load_policy(n) for n in names], names, heldout_episodes(shipped), tmp_path,
-                                 synthetic=shipped.synthetic)
-    assert_same_table(paths["referential_md"].read_text(), machine, expected)
+    assert_same_table(tool.table_v(names), machine, expected)  # on the default dataset, as the tool makes it
 
 
 def test_training_table_is_what_its_script_prints(tmp_path, capsys, shipped):

@@ -255,6 +255,7 @@ class BrowserViewer:
         # As many as any policy may observe, hidden until a policy's scene fills them (policies can be swapped).
         self.distractors = [scene.add_icosphere(f"/distractors/{k}", radius=0.06, color=DISTRACTOR_RGB,
                                                 subdivisions=2, visible=False) for k in range(MAX_CONTEXT_OBJECTS)]
+        self._shown_distractors = np.zeros((0, 3))
         self.ray = scene.add_line_segments("/ray", np.zeros((1, 2, 3), np.float32), RAY_RGB, thickness=0.012)
 
         @self.gizmo.on_update
@@ -354,7 +355,11 @@ class BrowserViewer:
         return env.context[0][env.context_mask[0]]
 
     def _show_distractors(self, session: LiveSession) -> None:
+        """Move the spheres to the session's scene; only when it changed (a new target or policy), not per frame."""
         objects = self.distractor_positions(session)
+        if np.array_equal(objects, self._shown_distractors):
+            return
+        self._shown_distractors = objects.copy()
         for k, sphere in enumerate(self.distractors):
             if k < len(objects):
                 sphere.position = tuple(float(v) for v in objects[k])
