@@ -52,8 +52,7 @@ def pd_tracking_features(clips: list, sim_config) -> list[np.ndarray]:
     out: list[list[np.ndarray]] = [[] for _ in range(n)]
     fell = np.zeros(n, dtype=bool)
     while alive.any():
-        rows = env.reference.frames(env.clip_id, env.ref_time + env.control_dt)
-        *_, terminated, truncated, info = env.step(env.action_for_pose(env.reference.qpos[rows, 7:]))
+        *_, terminated, truncated, info = env.step(env.reference_tracking_action())
         inside = alive & (env.ref_time <= durations + 1e-9)
         for i in np.flatnonzero(inside):
             out[i].append(info["amp_obs"][i])

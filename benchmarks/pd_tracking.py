@@ -92,8 +92,7 @@ def track(clips: list, timestep: float, substeps: int, noise: float = 0.0, episo
     blown = np.zeros(n, dtype=bool)
     imitation, velocity_term, joint_speed_sq = [], [], []
     for _ in range(10_000):
-        rows = env.reference.frames(env.clip_id, env.ref_time + env.control_dt)
-        action = env.action_for_pose(env.reference.qpos[rows, 7:])
+        action = env.reference_tracking_action()
         if noise:
             action = action + noise * rng.standard_normal(action.shape)
         *_, terminated, truncated, info = env.step(action)

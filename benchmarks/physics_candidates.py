@@ -126,8 +126,7 @@ def model_builder(candidate: Candidate) -> Iterator[None]:
 
 
 def _pd_actions(env, rng: np.random.Generator, noise: float) -> np.ndarray:
-    rows = env.reference.frames(env.clip_id, env.ref_time + env.control_dt)
-    return env.action_for_pose(env.reference.qpos[rows, 7:]) + noise * rng.standard_normal((env.num_envs, 28))
+    return env.reference_tracking_action() + noise * rng.standard_normal((env.num_envs, 28))
 
 
 class SpeedRun:

@@ -213,8 +213,7 @@ def test_env_reports_legibility_in_unit_interval_and_adds_it_to_the_reward(clips
         env.reset(seed=2, options={"clip": [0, 1, 0, 1], "init": "start"})
         out = []
         for _ in range(40):  # PD-track the references into their apex
-            rows = env.reference.frames(env.clip_id, env.ref_time + env.control_dt)
-            _, reward, _, _, info = env.step(env.action_for_pose(env.reference.qpos[rows, 7:]))
+            _, reward, _, _, info = env.step(env.reference_tracking_action())
             out.append((reward, info))
         return out
 

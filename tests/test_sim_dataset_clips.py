@@ -21,8 +21,7 @@ def test_pd_tracking_completes_every_test_clip_upright():
     fell = np.zeros(n, dtype=bool)
     imitation = []
     for _ in range(1000):
-        rows = env.reference.frames(env.clip_id, env.ref_time + env.control_dt)
-        *_, terminated, truncated, info = env.step(env.action_for_pose(env.reference.qpos[rows, 7:]))
+        *_, terminated, truncated, info = env.step(env.reference_tracking_action())
         imitation.append(np.where(alive, info["reward_imitation"], np.nan))
         fell |= alive & terminated
         alive &= ~(terminated | truncated)

@@ -215,8 +215,7 @@ def test_pd_tracking_the_reference_stays_up_with_high_imitation_reward(clips):
     env.reset(seed=0, options={"clip": [0, 1], "init": "start"})  # one env per clip, each from its frame 0
     imitation, angles = [], []
     for _ in range(1000):
-        rows = env.reference.frames(env.clip_id, env.ref_time + env.control_dt)
-        *_, terminated, truncated, info = env.step(env.action_for_pose(env.reference.qpos[rows, 7:]))
+        *_, terminated, truncated, info = env.step(env.reference_tracking_action())
         assert not terminated.any()
         imitation.append(info["reward_imitation"])
         angles.append(info["pointing_angle"])

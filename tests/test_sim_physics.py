@@ -180,8 +180,7 @@ def test_pd_tracking_at_1_120_s_with_unclamped_damping_stays_up_like_the_default
         env.reset(seed=0, options={"clip": [0, 1], "init": "start"})
         rewards = []
         for _ in range(1000):
-            rows = env.reference.frames(env.clip_id, env.ref_time + env.control_dt)
-            *_, terminated, truncated, info = env.step(env.action_for_pose(env.reference.qpos[rows, 7:]))
+            *_, terminated, truncated, info = env.step(env.reference_tracking_action())
             assert not terminated.any(), name
             rewards.append(info["reward_imitation"])
             if truncated.all():

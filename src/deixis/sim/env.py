@@ -238,6 +238,12 @@ class PointingVecEnv(VectorEnv):
         """The action that PD-tracks joint angles ``joints`` (the inverse of the action map)."""
         return self.actions.to_actions(joints)
 
+    def reference_tracking_action(self) -> np.ndarray:
+        """The action (N, 28) that PD-tracks each env's reference one control step ahead: plain tracking of the
+        clips, no learning (the checks that the clips and the body agree)."""
+        rows = self.reference.frames(self.clip_id, self.ref_time + self.control_dt)
+        return self.action_for_pose(self.reference.qpos[rows, 7:])
+
     # ----- internals ------------------------------------------------------------------------------
     def _push_amp_frame(self, ids: np.ndarray) -> None:
         feats = self.current_amp_features(ids)
