@@ -2,8 +2,9 @@
 
     .venv/bin/python benchmarks/env_throughput.py [--quick] [--out benchmarks/results/env_throughput.json]
 
-One env step is one 30 Hz control step, 8 physics substeps of 1/240 s for every simulator (both defaults). One more
-row runs ours at 1/120 s x 4: stable and about twice as fast, but DM-32 did not learn to balance on it. Ours runs
+One env step is one 30 Hz control step, 8 physics substeps of 1/240 s for every simulator (both defaults). More
+rows run ours on coarser steps: 1/120 s x 4 (about twice as fast, but DM-32 did not learn to balance on it), and
+amp-fr-fast's physics, 1/150 s x 5 with half the PD damping outside the torque limits, on one and two threads. Ours runs
 deepmimic mode on two demo pointing clips with small random actions around the rest pose (so observations,
 imitation + pointing rewards, terminations and autoresets are all in the timing). PyBullet's env is
 ``pybullet_envs.deep_mimic``'s HumanoidDeepBulletEnv (walk clip; needs the ``bench`` extra) with the old-gym and
@@ -11,8 +12,9 @@ pkg_resources modules it imports stubbed from gymnasium and packaging, without t
 a Python loop of mj_step on one MjData of our model: the single-thread physics limit. Medians over repeats.
 
 JSON: ``ours_steps_per_s`` (best configuration), ``ours`` (every configuration), ``pybullet_steps_per_s``,
-``raw_physics_steps_per_s``, ``ratio_vs_pybullet`` (ours best / pybullet) and ``overhead_vs_raw`` (raw physics
-steps/s over ours with one thread, N=64: 1.0 means no cost beyond physics).
+``raw_physics_steps_per_s``, ``ratio_vs_pybullet`` (ours best / pybullet), ``overhead_vs_raw`` (raw physics
+steps/s over ours with one thread, N=64: 1.0 means no cost beyond physics), and ``ours_fast_physics`` /
+``ratio_vs_pybullet_fast_physics`` (amp-fr-fast's physics, per thread count).
 """
 
 from __future__ import annotations
@@ -48,6 +50,8 @@ class Clock:
 
 Bench = Callable[[], tuple[int, Clock]]  # one timed run: (env steps, its clock)
 COARSE = "at 1/120 s x 4, threads=1 N=64"
+FAST = "at 1/150 s x 5, damping 0.5, threads={} N=64"  # amp-fr-fast's physics
+FAST_PHYSICS = {"timestep": 1.0 / 150.0, "substeps": 5, "pd_unclamped_damping": 0.5}
 
 
 def demo_actions(steps: int, num_envs: int) -> np.ndarray:
@@ -201,6 +205,8 @@ def main(argv: list[str] | None = None) -> int:
             benches[f"physics only threads={nthread} N={n}"] = physics_only
     coarse_full, _ = ours(64, 1, max(steps // 4, 15), **coarse)
     benches[COARSE] = coarse_full
+    for nthread in (1, 2):
+        benches[FAST.format(nthread)], _ = ours(64, nthread, max(steps // 4, 15), **FAST_PHYSICS)
     benches["raw"] = raw_physics(timestep, substeps, steps * 4)
     bullet_bench = pybullet(steps)
     if bullet_bench is not None:
@@ -216,9 +222,10 @@ def main(argv: list[str] | None = None) -> int:
     median = {name: statistics.median(v) for name, v in samples.items()}
     # Per CPU-second: robust to other jobs, meaningful for single-threaded runs only.
     per_cpu = {name: statistics.median(v) for name, v in cpu_samples.items()
-               if "threads=2" not in name and name != COARSE}
+               if "threads=2" not in name and not name.startswith("at ")}
     rows = {name: rate for name, rate in median.items() if name.startswith("threads=")}
     coarse_rate = median[COARSE]
+    fast_rows = {nthread: median[FAST.format(nthread)] for nthread in (1, 2)}
     physics_rows = {name[len("physics only "):]: rate for name, rate in median.items() if name.startswith("physics")}
     raw, bullet = median["raw"], median.get("pybullet")
 
@@ -232,6 +239,9 @@ def main(argv: list[str] | None = None) -> int:
         "ratio_vs_pybullet_one_thread": None if bullet is None else one_thread / bullet,
         "ours_at_1_120_s_steps_per_s": coarse_rate,
         "ratio_vs_pybullet_at_1_120_s": None if bullet is None else coarse_rate / bullet,
+        "ours_fast_physics": {f"threads={k} N=64": v for k, v in fast_rows.items()},
+        "ratio_vs_pybullet_fast_physics": None if bullet is None else
+            {f"threads={k} N=64": v / bullet for k, v in fast_rows.items()},
         "overhead_vs_raw": raw / one_thread,
         "ours_physics_only_steps_per_s": physics_rows,
         "steps_per_cpu_s": per_cpu,
@@ -247,6 +257,8 @@ def main(argv: list[str] | None = None) -> int:
     for name, rate in rows.items():
         print(f"{'deixis ' + name:<40}{rate:>14.0f}")
     print(f"{'deixis ' + COARSE:<40}{coarse_rate:>14.0f}")
+    for nthread, rate in fast_rows.items():
+        print(f"{'deixis ' + FAST.format(nthread):<40}{rate:>14.0f}")
     print(f"{'pybullet DeepMimic humanoid':<40}{(bullet or float('nan')):>14.0f}")
     print(f"{f'raw mj_step x{substeps} (1 thread)':<40}{raw:>14.0f}")
     for name, rate in physics_rows.items():
@@ -255,6 +267,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"ratio vs pybullet: {result['ratio_vs_pybullet']:.1f}x (best), "
               f"{result['ratio_vs_pybullet_one_thread']:.1f}x (1 thread, N=64), "
               f"{result['ratio_vs_pybullet_at_1_120_s']:.1f}x (1 thread, N=64, ours at 1/120 s x 4)")
+        fast_ratio = result["ratio_vs_pybullet_fast_physics"]
+        print(f"ratio vs pybullet on amp-fr-fast's physics (1/150 s x 5, N=64): "
+              f"{fast_ratio['threads=2 N=64']:.1f}x (2 threads), {fast_ratio['threads=1 N=64']:.1f}x (1 thread)")
     print(f"overhead vs raw physics (1 thread, N=64): {result['overhead_vs_raw']:.2f}x")
     if bullet:
         print(f"per CPU-second (1 thread, N=64): {result['ratio_vs_pybullet_per_cpu_s']:.1f}x pybullet, "

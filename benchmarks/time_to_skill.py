@@ -3,6 +3,7 @@ validation split first reaches a threshold and then stays there over the next ev
 
     .venv/bin/python benchmarks/time_to_skill.py amp-fr [--seeds 3] [--threshold R] [--eval-every 20]
         [--stay 3] [--max-minutes 20] [--runs DIR] [--out FILE]
+    .venv/bin/python benchmarks/time_to_skill.py --compare A.json B.json [...] --out FIGURE.png
 
 For each seed it trains the experiment in-process (the trainer's own iteration and deterministic check, the
 check's time not counted as training), evaluates every ``--eval-every`` iterations on the experiment's
@@ -11,6 +12,10 @@ The threshold defaults to the recordings' own r_max on that split under the expe
 same protocol, with the recorded movements in place of the policy). It prints a table (median over seeds and
 the range), writes JSON (default ``benchmarks/results/time_to_skill_<experiment>.json``) and a figure of the
 curves beside it (``.png``). Finished seeds are kept in the JSON, so an interrupted run goes on with the next.
+
+``--compare`` trains nothing: it reads result files of this script (measured on the same machine) and prints
+one table row per experiment, with its training speed, and draws their curves against minutes and against
+samples side by side, so that a faster experiment can be told from one that learns more per sample.
 """
 
 from __future__ import annotations
@@ -146,9 +151,64 @@ def plot(seeds: list[dict], threshold: float, name: str, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def samples_per_second(seeds: list[dict]) -> float:
+    """Median over seeds of training samples per second (checks not counted)."""
+    return statistics.median(s["samples"] / (60.0 * s["trained_minutes"]) for s in seeds)
+
+
+def compare(paths: list[Path], figure: Path) -> int:
+    results = []
+    for path in paths:
+        try:
+            result = json.loads(path.read_text())
+            results.append((result["summary"], result["settings"], result["per_seed"]))
+        except (OSError, ValueError, KeyError) as err:
+            sys.exit(f"time_to_skill: {path} is not a result file of this script ({err}); run it for an experiment first")
+    thresholds = {round(summary["threshold"], 4) for summary, _, _ in results}
+    if len(thresholds) > 1:
+        sys.exit(f"time_to_skill: the files use different thresholds ({sorted(thresholds)}); compare like with like")
+    threshold = thresholds.pop()
+    rows = [table(summary, settings["max_minutes"]).splitlines() for summary, settings, _ in results]
+    print(rows[0][0] + " samples/s (median) |")
+    print(rows[0][1] + " --- |")
+    for row, (_, _, seeds) in zip(rows, results):
+        print(row[2] + f" {samples_per_second(seeds):,.0f} |")
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    for colour, (summary, _, seeds) in zip(plt.rcParams["axes.prop_cycle"].by_key()["color"], results):
+        for i, s in enumerate(seeds):
+            ev = s["evaluations"]
+            label = f"{summary['experiment']} ({len(seeds)} seed{'s' * (len(seeds) != 1)})" if i == 0 else None
+            axes[0].plot([e["minutes"] for e in ev], [e["r_max"] for e in ev], color=colour, marker=".", lw=1,
+                         label=label)
+            axes[1].plot([e["samples"] / 1e6 for e in ev], [e["r_max"] for e in ev], color=colour, marker=".",
+                         lw=1)
+    for ax, xlabel in zip(axes, ("training time (min, checks not counted)", "training samples (M)")):
+        ax.axhline(threshold, color="k", ls="--", lw=1)
+        ax.set_xlabel(xlabel)
+    axes[0].set_ylabel("held-out r_max (validation)")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"time to skill (dashed: the recordings' r_max {threshold:.3f})", fontsize=10)
+    fig.tight_layout()
+    figure.parent.mkdir(parents=True, exist_ok=True)
+    tmp = figure.with_name(figure.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    os.replace(tmp, figure)
+    print(f"\nwritten: {figure}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("experiment")
+    p.add_argument("experiment", nargs="?")
+    p.add_argument("--compare", nargs="+", type=Path, default=None, metavar="JSON",
+                   help="compare result files of this script instead of training (the figure goes to --out)")
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--threshold", type=float, default=None, help="default: the recordings' r_max on the split")
     p.add_argument("--eval-every", type=int, default=20, help="iterations between checks (default 20: ~82k samples)")
@@ -157,6 +217,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs", default=None, help="folder for the runs (default: a temporary one)")
     p.add_argument("--out", default=None, help="JSON file (default: benchmarks/results/time_to_skill_<exp>.json)")
     args = p.parse_args(argv)
+    if args.compare is not None:
+        if args.experiment is not None or not args.out or not args.out.endswith(".png"):
+            sys.exit("time_to_skill: --compare takes result files and --out FIGURE.png, and no experiment")
+        return compare(args.compare, Path(args.out))
+    if args.experiment is None:
+        sys.exit("time_to_skill: give an experiment to train, or --compare with result files")
     for flag in ("seeds", "eval_every"):
         if getattr(args, flag) < 1:
             sys.exit(f"time_to_skill: --{flag.replace('_', '-')} must be at least 1")

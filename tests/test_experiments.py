@@ -90,3 +90,11 @@ def test_amp_fr_coarse_is_amp_fr_on_the_coarser_step_with_unclamped_damping():
     assert coarse["sim"]["pd_unclamped_damping"] == 0.5
     assert {k: v for k, v in coarse.items() if k not in ("name", "description", "sim")} == \
         {k: v for k, v in base.items() if k not in ("name", "description", "sim")}
+
+
+def test_amp_fr_fast_is_amp_fr_coarse_with_a_smaller_discriminator_and_fewer_ppo_epochs():
+    coarse, fast = load_experiment("amp-fr-coarse").to_dict(), load_experiment("amp-fr-fast").to_dict()
+    changed = {(section, k) for section in ("data", "sim", "ppo", "amp", "train")
+               for k, v in coarse[section].items() if fast[section][k] != v}
+    assert changed == {("ppo", "epochs"), ("amp", "hidden")}
+    assert fast["ppo"]["epochs"] == 3 and fast["amp"]["hidden"] == [512, 256]
