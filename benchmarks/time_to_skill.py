@@ -14,7 +14,8 @@ the range), writes JSON (default ``benchmarks/results/time_to_skill_<experiment>
 curves beside it (``.png``). Finished seeds are kept in the JSON, so an interrupted run goes on with the next.
 
 ``--compare`` trains nothing: it reads result files of this script (measured on the same machine) and prints
-one table row per experiment, with its training speed, and draws their curves against minutes and against
+one table row per experiment, with its training speed, the minutes until a seed first touched the threshold
+(held or not) and the r_max of each seed's last 3 checks, and draws their curves against minutes and against
 samples side by side, so that a faster experiment can be told from one that learns more per sample.
 """
 
@@ -151,6 +152,11 @@ def plot(seeds: list[dict], threshold: float, name: str, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def time_to_first(evaluations: list[dict], threshold: float) -> float | None:
+    """Minutes until the first check at the threshold, held or not."""
+    return next((e["minutes"] for e in evaluations if e["r_max"] >= threshold), None)
+
+
 def samples_per_second(seeds: list[dict]) -> float:
     """Median over seeds of training samples per second (checks not counted)."""
     return statistics.median(s["samples"] / (60.0 * s["trained_minutes"]) for s in seeds)
@@ -169,10 +175,18 @@ def compare(paths: list[Path], figure: Path) -> int:
         sys.exit(f"time_to_skill: the files use different thresholds ({sorted(thresholds)}); compare like with like")
     threshold = thresholds.pop()
     rows = [table(summary, settings["max_minutes"]).splitlines() for summary, settings, _ in results]
-    print(rows[0][0] + " samples/s (median) |")
-    print(rows[0][1] + " --- |")
+    # Where no seed holds the threshold, two looser readings still tell experiments apart: when a seed first
+    # touched it, and where each seed ended (its last 3 checks).
+    print(rows[0][0] + " samples/s | first reached, min | r_max, last 3 checks |")
+    print(rows[0][1] + " --- | --- | --- |")
     for row, (_, _, seeds) in zip(rows, results):
-        print(row[2] + f" {samples_per_second(seeds):,.0f} |")
+        first = [time_to_first(s["evaluations"], threshold) for s in seeds]
+        touched = [m for m in first if m is not None]
+        ends = [statistics.mean(e["r_max"] for e in s["evaluations"][-3:]) for s in seeds]
+        first_text = (f"{statistics.median(touched):.1f} ({min(touched):.1f}-{max(touched):.1f}), "
+                      f"{len(touched)}/{len(seeds)}" if touched else "never")
+        print(row[2] + f" {samples_per_second(seeds):,.0f} | {first_text} | "
+                       f"{statistics.median(ends):.3f} ({min(ends):.3f}-{max(ends):.3f}) |")
 
     import matplotlib
 

@@ -42,8 +42,10 @@ def test_compare_reports_each_experiments_speed_and_draws_both(tmp_path, capsys)
     figure = tmp_path / "out" / "compare.png"
     assert time_to_skill.main(["--compare", str(slow), str(fast), "--out", str(figure)]) == 0
     rows = {line.split("|")[1].strip(): line for line in capsys.readouterr().out.splitlines() if line.startswith("| ")}
-    assert rows["slow"].rstrip(" |").endswith("1,333") and rows["fast"].rstrip(" |").endswith("2,667")
+    assert rows["slow"].split("|")[-4].strip() == "1,333" and rows["fast"].split("|")[-4].strip() == "2,667"
     assert "3.0 (3.0-3.0)" in rows["slow"] and "1.5 (1.5-1.5)" in rows["fast"]  # minutes to skill
+    assert rows["slow"].split("|")[-3].strip() == "3.0 (3.0-3.0), 1/1"  # first touched the threshold
+    assert rows["fast"].split("|")[-2].strip() == "0.537 (0.537-0.537)"  # mean of the last 3 checks
     image = matplotlib.image.imread(figure)
     assert image.shape[1] > image.shape[0] and image[..., :3].std() > 0.05  # two panels with curves on them
 
