@@ -9,8 +9,8 @@ For each seed it trains the experiment in-process (the trainer's own iteration a
 check's time not counted as training), evaluates every ``--eval-every`` iterations on the experiment's
 ``train.eval_split`` (``val`` unless set), and stops a seed once the criterion holds or at ``--max-minutes``.
 The threshold defaults to the recordings' own r_max on that split under the experiment's pointing rule (the
-same protocol, with the recorded movements in place of the policy). It prints a table (median over seeds and
-the range), writes JSON (default ``benchmarks/results/time_to_skill_<experiment>.json``) and a figure of the
+same protocol, with the recorded movements in place of the policy). It prints a table (median over seeds, a
+seed that never reached it counted as slower than all that did, and the range of those that did), writes JSON (default ``benchmarks/results/time_to_skill_<experiment>.json``) and a figure of the
 curves beside it (``.png``). Finished seeds are kept in the JSON, so an interrupted run goes on with the next.
 
 ``--compare`` trains nothing: it reads result files of this script (measured on the same machine) and prints
@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import sys
@@ -103,14 +104,21 @@ def train_seed(name: str, seed: int, eval_every: int, threshold: float, stay: in
             "trained_minutes": round(trainer.counters.wall_seconds / 60.0, 2), "samples": trainer.counters.samples}
 
 
+def censored_median(values: list[float], seeds: int) -> float | None:
+    """The median over all seeds, those that never reached the threshold counted as later than any that did:
+    known when more than half reached it, else None."""
+    median = statistics.median([*values, *[math.inf] * (seeds - len(values))])
+    return None if math.isinf(median) else median
+
+
 def summary_row(name: str, seeds: list[dict], threshold: float) -> dict:
     reached = [s["skilled"] for s in seeds if s["skilled"] is not None]
     minutes = [r["minutes"] for r in reached]
     samples = [r["samples"] for r in reached]
     return {"experiment": name, "threshold": round(threshold, 4), "seeds": len(seeds), "reached": len(reached),
-            "median_minutes": statistics.median(minutes) if len(reached) == len(seeds) else None,
+            "median_minutes": censored_median(minutes, len(seeds)),
             "minutes_range": [min(minutes), max(minutes)] if minutes else None,
-            "median_samples": statistics.median(samples) if len(reached) == len(seeds) else None,
+            "median_samples": censored_median(samples, len(seeds)),
             "samples_range": [min(samples), max(samples)] if samples else None}
 
 
@@ -167,7 +175,9 @@ def compare(paths: list[Path], figure: Path) -> int:
     for path in paths:
         try:
             result = json.loads(path.read_text())
-            results.append((result["summary"], result["settings"], result["per_seed"]))
+            seeds = result["per_seed"]
+            results.append((summary_row(result["summary"]["experiment"], seeds, result["summary"]["threshold"]),
+                            result["settings"], seeds))
         except (OSError, ValueError, KeyError) as err:
             sys.exit(f"time_to_skill: {path} is not a result file of this script ({err}); run it for an experiment first")
     thresholds = {round(summary["threshold"], 4) for summary, _, _ in results}

@@ -57,3 +57,12 @@ def test_compare_refuses_files_measured_against_different_thresholds(tmp_path):
         time_to_skill.main(["--compare", str(a), str(b), "--out", str(tmp_path / "c.png")])
     with pytest.raises(SystemExit, match="FIGURE.png"):
         time_to_skill.main(["--compare", str(a), "--out", str(tmp_path / "c.json")])
+
+
+def test_the_median_over_seeds_counts_a_seed_that_never_got_there_as_the_slowest():
+    held = {"minutes": 9.0, "samples": 1_000_000}
+    seeds = [{"skilled": held}, {"skilled": {"minutes": 9.6, "samples": 1_300_000}}, {"skilled": None}]
+    row = time_to_skill.summary_row("x", seeds, 0.548)
+    assert row["reached"] == 2 and row["median_minutes"] == 9.6 and row["median_samples"] == 1_300_000
+    assert row["minutes_range"] == [9.0, 9.6]
+    assert time_to_skill.summary_row("x", seeds[1:], 0.548)["median_minutes"] is None  # half: not known
