@@ -10,8 +10,9 @@ check's time not counted as training), evaluates every ``--eval-every`` iteratio
 ``train.eval_split`` (``val`` unless set), and stops a seed once the criterion holds or at ``--max-minutes``.
 The threshold defaults to the recordings' own r_max on that split under the experiment's pointing rule (the
 same protocol, with the recorded movements in place of the policy). It prints a table (median over seeds, a
-seed that never reached it counted as slower than all that did, and the range of those that did), writes JSON (default ``benchmarks/results/time_to_skill_<experiment>.json``) and a figure of the
-curves beside it (``.png``). Finished seeds are kept in the JSON, so an interrupted run goes on with the next.
+seed that never reached it counted as slower than all that did, and the range of those that did), writes JSON
+(default ``benchmarks/results/time_to_skill_<experiment>.json``) and a figure of the curves beside it (``.png``).
+Finished seeds are kept in the JSON, so an interrupted run goes on with the next.
 
 ``--compare`` trains nothing: it reads result files of this script (measured on the same machine) and prints
 one table row per experiment, with its training speed, the minutes until a seed first touched the threshold
@@ -24,14 +25,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import statistics
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from deixis.fileio import write_text_atomic
+from deixis.fileio import atomic_path, write_text_atomic
 from deixis.provenance import environment_record
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -154,15 +154,9 @@ def plot(seeds: list[dict], threshold: float, name: str, path: Path) -> None:
     ax.set_title(f"{name}: time to skill")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
-    os.replace(tmp, path)
-
-
-def time_to_first(evaluations: list[dict], threshold: float) -> float | None:
-    """Minutes until the first check at the threshold, held or not."""
-    return next((e["minutes"] for e in evaluations if e["r_max"] >= threshold), None)
 
 
 def samples_per_second(seeds: list[dict]) -> float:
@@ -190,8 +184,8 @@ def compare(paths: list[Path], figure: Path) -> int:
     print(rows[0][0] + " samples/s | first reached, min | r_max, last 3 checks |")
     print(rows[0][1] + " --- | --- | --- |")
     for row, (_, _, seeds) in zip(rows, results):
-        first = [time_to_first(s["evaluations"], threshold) for s in seeds]
-        touched = [m for m in first if m is not None]
+        first = [first_skilled(s["evaluations"], threshold, stay=0) for s in seeds]  # touched, held or not
+        touched = [e["minutes"] for e in first if e is not None]
         ends = [statistics.mean(e["r_max"] for e in s["evaluations"][-3:]) for s in seeds]
         first_text = (f"{statistics.median(touched):.1f} ({min(touched):.1f}-{max(touched):.1f}), "
                       f"{len(touched)}/{len(seeds)}" if touched else "never")
@@ -219,11 +213,9 @@ def compare(paths: list[Path], figure: Path) -> int:
     axes[0].legend(fontsize=8)
     fig.suptitle(f"time to skill (dashed: the recordings' r_max {threshold:.3f})", fontsize=10)
     fig.tight_layout()
-    figure.parent.mkdir(parents=True, exist_ok=True)
-    tmp = figure.with_name(figure.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=120)
+    with atomic_path(figure) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
-    os.replace(tmp, figure)
     print(f"\nwritten: {figure}")
     return 0
 
