@@ -5,9 +5,9 @@ and the rollout's per-step policy and value forwards, against what a plain float
         [--out benchmarks/results/update_profile.json]
 
 For each experiment it collects one real rollout (``train.num_envs`` x ``train.steps_per_iteration``), then times
-each learner part on that same data at 1 and 2 torch threads, restoring the networks and optimisers after every
-repeat so that each one starts from the same state (medians of ``--repeats``, the first dropped as a warm-up).
-``ppo_gflops`` is the PPO update's arithmetic rate: forward and backward (3x the forward's multiply-adds,
+each learner part on that same data at 1 and 2 torch threads, restoring the networks, optimisers and replay
+buffer after every repeat, outside the clock, so that each one starts from the same state (medians of
+``--repeats``, the first dropped as a warm-up). ``ppo_gflops`` is the PPO update's arithmetic rate: forward and backward (3x the forward's multiply-adds,
 2 flops each) of actor and critic over the samples times the epochs. ``matmul_gflops`` is a 512x512x512 float32
 product on one thread, the machine's practical ceiling. Under a minute; a shared machine moves these numbers,
 so read them as shares.
@@ -32,12 +32,17 @@ from deixis.provenance import environment_record
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def timed(fn, repeats: int) -> float:
+def timed(fn, repeats: int, learner=None) -> float:
+    """Median seconds of ``fn()`` over ``repeats`` (the first dropped); with ``learner`` (an object with
+    ``state_dict``/``load_state_dict``), its state is put back after every call, outside the clock."""
+    saved = copy.deepcopy(learner.state_dict()) if learner is not None else None
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
         fn()
         times.append(time.perf_counter() - start)
+        if learner is not None:
+            learner.load_state_dict(copy.deepcopy(saved))
     return statistics.median(times[1:]) if len(times) > 1 else times[0]
 
 
@@ -72,25 +77,15 @@ def profile(name: str, repeats: int) -> dict:
         for threads in (1, 2):
             torch.set_num_threads(threads)
 
-            def ppo_update():
-                saved = copy.deepcopy(ppo.state_dict())
-                ppo.update(rollout)
-                ppo.load_state_dict(saved)
-
-            ppo_s = timed(ppo_update, repeats)
+            ppo_s = timed(lambda: ppo.update(rollout), repeats, learner=ppo)
             part = {"ppo_update_s": ppo_s}
             flops = (6 * (multiply_adds(ppo.actor) + multiply_adds(ppo.critic)) * rollout.num_samples
                      * exp.ppo.epochs)
             part["ppo_gflops"] = flops / ppo_s / 1e9
             if amp is not None:
                 rng = np.random.default_rng(0)
-
-                def amp_update():
-                    saved = copy.deepcopy(amp.state_dict())
-                    amp.update(features, trainer.reference, rng)
-                    amp.load_state_dict(saved)
-
-                part["amp_update_s"] = timed(amp_update, repeats)
+                part["amp_update_s"] = timed(lambda: amp.update(features, trainer.reference, rng), repeats,
+                                             learner=amp)
                 part["style_reward_s"] = timed(lambda: amp.style_reward(features), repeats)
             row[f"threads={threads}"] = part
         trainer.env.close()
