@@ -21,6 +21,7 @@ MODES = ("deepmimic", "amp", "task")
 TARGET_SOURCES = ("clip", "region", "space")
 HAND_CHOICES = ("clip", "right", "left", "random", "side")
 CONTEXT_MODES = ("separation", "clutter")
+PRECISION_RAYS = ("rule", "observer")
 MAX_CONTEXT_OBJECTS = 16
 
 
@@ -68,6 +69,15 @@ class SimConfig:
     com_scale: float = 10.0
     pointing_variant: str = "paper"
     pointing_rule: str = "forearm"
+    # A sharp precision term beside r_pt, off by default: w_precision * exp(-(angle / precision_sd_deg)^2 / 2).
+    # Why: the paper's r_pt falls only 0.0035 per degree near the target (0.632 on it, 0.542 at 17 deg), too
+    # little against the style reward's noise for a policy to learn the last 15 degrees; at sd 10 deg this term
+    # falls 0.03-0.05 per degree from 3 to 20 deg off. precision_ray names the angle: "rule" (the pointing
+    # rule's ray, the angle r_pt uses) or "observer" (the bayes observer's reading ray from context_viewpoint,
+    # the line an observer extrapolates; deixis.observer).
+    w_precision: float = 0.0
+    precision_sd_deg: float = 10.0
+    precision_ray: str = "rule"
     # ----- goal -----------------------------------------------------------------------------------
     # "clip": the clip's Target; "region": uniform in target_region; "space": anywhere around the character
     # (deixis.sim.goals): a fraction clip_target_fraction of the envs with a reference take their clip's
@@ -118,11 +128,12 @@ class SimConfig:
         "com_scale": non_negative(), "target_jitter": non_negative(), "amp_frames": at_least(1),
         "context_objects": Range(0.0, float(MAX_CONTEXT_OBJECTS), integer=True),
         "context_clutter_half_size": positive(), "w_legibility": non_negative(),
+        "w_precision": non_negative(), "precision_sd_deg": Range(0.0, 90.0, low_open=True),
         "clip_target_fraction": fraction(), "cross_hand_fraction": fraction(),
     }
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
         "mode": MODES, "target_source": TARGET_SOURCES, "hand": HAND_CHOICES, "pointing_variant": REWARD_VARIANTS,
-        "pointing_rule": RULES, "context_mode": CONTEXT_MODES, "context_viewpoint": tuple(VIEWPOINTS)}
+        "pointing_rule": RULES, "context_mode": CONTEXT_MODES, "precision_ray": PRECISION_RAYS, "context_viewpoint": tuple(VIEWPOINTS)}
 
     def __post_init__(self) -> None:
         for name, allowed in self.CHOICES.items():

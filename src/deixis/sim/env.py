@@ -167,9 +167,9 @@ class PointingVecEnv(VectorEnv):
             info = self.evaluate_rewards(kin)
         reward = info.pop("reward")
         reward[blown] = 0.0
-        for key in REWARD_TERMS + ("reward_imitation", "reward_pointing") + (
-                ("reward_legibility",) if self.n_context else ()):
-            info[key][blown] = 0.0
+        for key in REWARD_TERMS + ("reward_imitation", "reward_pointing", "reward_legibility", "reward_precision"):
+            if key in info:
+                info[key][blown] = 0.0
         info["pointing_angle"][blown] = np.pi  # the angle of a zero pointing reward, so logs stay finite
         terminated = fell | blown
         truncated = (self.elapsed >= self.episode_len - 1e-9) & ~terminated
@@ -310,8 +310,14 @@ class PointingVecEnv(VectorEnv):
         else:
             reward = r_task.copy()
         extra = {}
+        pose = Pose(kin.body_pos, kin.body_rot, phys.site_pos, None)
+        if cfg.w_precision > 0:
+            precise_angle = angle if cfg.precision_ray == "rule" else rw.reading_angles(
+                pose, self.hand, self.target[:, None], cfg.context_viewpoint)[:, 0]
+            precise = rw.precision_reward(precise_angle, cfg.precision_sd_deg)
+            reward = reward + cfg.w_precision * precise
+            extra["reward_precision"] = precise
         if self.n_context:  # legibility among the target and the distractors (logged even at weight 0)
-            pose = Pose(kin.body_pos, kin.body_rot, phys.site_pos, None)
             legible = rw.legibility_reward(pose, self.hand, self.target, self.context, self.context_mask,
                                            cfg.context_viewpoint)
             if cfg.w_legibility > 0:

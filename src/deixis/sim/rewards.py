@@ -8,7 +8,9 @@ positions (hands and feet, relative to the root in the heading frame) and the ce
 reward is ``deixis.pointing``'s, and the two combine as r = w_I r_I + w_G r_G (paper eq. 1).
 
 The legibility term (``SimConfig.w_legibility``, off by default) is the ``bayes`` observer's posterior of the
-target among the target and the episode's distractors (``deixis.observer``), added as w_L * legibility.
+target among the target and the episode's distractors (``deixis.observer``), added as w_L * legibility. The
+precision term (``SimConfig.w_precision``, off by default) is a Gaussian in the pointing angle, added as
+w_P * exp(-(angle / sd)^2 / 2), of the pointing rule's ray or of the observer's reading ray.
 """
 
 from __future__ import annotations
@@ -63,6 +65,27 @@ def combined_reward(r_imitation: np.ndarray, r_task: np.ndarray, w_imitation: fl
     return w_imitation * r_imitation + w_task * r_task
 
 
+def precision_reward(angle: np.ndarray, sd_deg: float) -> np.ndarray:
+    """exp(-(angle / sd)^2 / 2) of pointing angles (rad): 1 on target, steepest at ``sd_deg`` off."""
+    return np.exp(-0.5 * (np.asarray(angle) / np.radians(sd_deg)) ** 2)
+
+
+def reading_angles(pose: Pose, hand_index: np.ndarray, objects: np.ndarray,
+                   view: str = DEFAULT_VIEWPOINT) -> np.ndarray:
+    """Angles (N, K, rad) between the ``bayes`` observer's reading ray, from viewpoint ``view``, and each of
+    ``objects`` (N, K, 3), for N world-frame poses pointing with hands ``hand_index`` (N,, into ``HANDS``)."""
+    hand_index = np.asarray(hand_index, int)
+    objects = np.asarray(objects, float)
+    angles = np.zeros(objects.shape[:2])
+    for h in np.unique(hand_index):
+        rows = np.flatnonzero(hand_index == h)
+        sub = Pose(*(None if a is None else a[rows] for a in (pose.body_pos, pose.body_rot, pose.site_pos,
+                                                                pose.site_rot)))
+        origin, direction = reading_ray(sub, HANDS[h], "bayes", view)
+        angles[rows] = object_angles(origin, direction, objects[rows])
+    return angles
+
+
 def legibility_reward(pose: Pose, hand_index: np.ndarray, target: np.ndarray, distractors: np.ndarray,
                       mask: np.ndarray | None = None, view: str = DEFAULT_VIEWPOINT,
                       sd_deg: float = ANGULAR_SD_DEG) -> np.ndarray:
@@ -72,19 +95,12 @@ def legibility_reward(pose: Pose, hand_index: np.ndarray, target: np.ndarray, di
 
     The same number as ``deixis.observer.observe(pose, hand, [target, *distractors], "bayes", view)[:, 0]``,
     vectorised over envs with mixed hands; masked-out distractors do not count (with none left it is 1)."""
-    hand_index = np.asarray(hand_index, int)
-    n = len(hand_index)
+    n = len(np.asarray(hand_index))
     objects = np.concatenate([np.asarray(target, float)[:, None], np.asarray(distractors, float)], axis=1)
     valid = np.ones(objects.shape[:2], dtype=bool)
     if mask is not None:
         valid[:, 1:] = np.asarray(mask, bool)
-    angles = np.zeros(objects.shape[:2])
-    for h in np.unique(hand_index):
-        rows = np.flatnonzero(hand_index == h)
-        sub = Pose(*(None if a is None else a[rows] for a in (pose.body_pos, pose.body_rot, pose.site_pos,
-                                                                pose.site_rot)))
-        origin, direction = reading_ray(sub, HANDS[h], "bayes", view)
-        angles[rows] = object_angles(origin, direction, objects[rows])
+    angles = reading_angles(pose, hand_index, objects, view)
     kappa = 1.0 / np.radians(sd_deg) ** 2
     log_lik = np.where(valid, kappa * np.cos(angles), -np.inf)
     log_lik -= log_lik.max(axis=1, keepdims=True) if n else 0.0

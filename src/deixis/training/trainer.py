@@ -45,7 +45,7 @@ POLICY_FILE = "policy.pt"
 SUMMARY_FILE = "summary.json"
 #: Per-step info arrays averaged into the training log.
 LOGGED_TERMS = ("reward_pose", "reward_velocity", "reward_end_effector", "reward_com", "reward_imitation",
-                "reward_pointing", "pointing_angle", "reward_legibility")
+                "reward_pointing", "pointing_angle", "reward_legibility", "reward_precision")
 
 
 def reference_clips(data: DataConfig) -> list[MotionClip]:
