@@ -161,6 +161,23 @@ def test_without_a_check_the_trainer_only_trains(tmp_path):
     assert calls == ["tiny-deepmimic", "tiny-deepmimic"]  # at eval_every = 2, and at the end
 
 
+def test_the_best_check_on_the_held_out_split_is_kept_as_policy_best(tmp_path):
+    scores = iter([0.30, 0.50, 0.40, 0.20])  # checks at iterations 2, 4, 6, then the summary's final one
+
+    def check(policy):
+        return {"heldout_r_max": [next(scores), 0.05], "heldout_split": "val"}
+
+    summary = Trainer(tiny(iterations=6), tmp_path / "run", progress=False, tensorboard=False,
+                      evaluate=check).train()
+    best = load_policy(tmp_path / "run" / "policy_best.pt")
+    assert best.meta["iterations"] == 4 and load_policy(tmp_path / "run" / "policy.pt").meta["iterations"] == 6
+    assert summary["best_check"]["iteration"] == 4 and summary["best_check"]["heldout_r_max"] == [0.5, 0.05]
+    # without a held-out split there is nothing to choose on, so no such file
+    Trainer(tiny(iterations=2), tmp_path / "bare", progress=False, tensorboard=False,
+            evaluate=lambda policy: {"eval_x": 1.0}).train()
+    assert not (tmp_path / "bare" / "policy_best.pt").exists()
+
+
 def test_refuses_to_overwrite_or_resume_a_different_config(tmp_path):
     checked_trainer(tiny(iterations=2), tmp_path / "run").train()
     with pytest.raises(DeixisError, match="--resume"):

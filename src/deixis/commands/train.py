@@ -11,7 +11,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("train", help="train a pointing policy (PPO, DeepMimic or AMP) for an experiment",
                        description=f"Train a policy for an experiment: a bundled name ({', '.join(experiment_names())}"
                                    ") or a YAML file. Writes checkpoint.pt, policy.pt, tb/ (TensorBoard) and "
-                                   "summary.json into --out. Ctrl-C saves; --resume continues.")
+                                   "summary.json into --out, and policy_best.pt: the policy of the best check on the held-out "
+                                   "split. Ctrl-C saves; --resume continues.")
     p.add_argument("config", metavar="CONFIG", help="experiment name or YAML path")
     p.add_argument("--out", default=None, help="output folder (default: runs/<experiment name>)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
@@ -72,4 +73,8 @@ def run(args: argparse.Namespace) -> int:
     if not summary.get("interrupted"):
         print(json.dumps(summary, indent=2))
         print(f"policy: {out / 'policy.pt'}")
+        best = summary.get("best_check")
+        if best is not None:
+            print(f"best check on {best['heldout_split']}: r_max {best['heldout_r_max'][0]:.4f} at "
+                  f"{best['samples']:,} samples: {out / 'policy_best.pt'}")
     return 0

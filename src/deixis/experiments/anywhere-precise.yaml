@@ -1,6 +1,6 @@
 # anywhere-precise: anywhere-eye plus the precision term (sim.w_precision 0.3 at sd 10 deg on the eye-fingertip
 # ray). Why: anywhere-eye plateaued at 17 deg median on test360 after 2 M samples, where the paper's pointing
-# reward pays only 0.0035 per degree; the Gaussian term pays 0.03-0.05 per degree from 3 to 20 deg off
+# reward pays only 0.0055 per degree; the Gaussian term pays 0.03-0.06 per degree from 3 to 20 deg off
 # (docs/design.md D25). Everything else is anywhere-eye's:
 # anywhere-eye: point anywhere around the character, with the eye-fingertip rule (how people aim: the fingertip on the eye-target line).
 # AMP style on every training movement (front and back targets) cut to the raising phase, and the pointing task

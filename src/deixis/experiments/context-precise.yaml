@@ -1,7 +1,7 @@
 # context-precise: context plus the precision term on the facing bayes observer's reading ray (sim.w_precision
 # 0.25 at sd 10 deg). Why: context plateaued with its reading 11.3 deg off (median), where legibility at
-# sd 3 deg is flat once the nearest distractor is far and the paper's reward pays 0.0035 per degree; the
-# Gaussian term on the very ray the observer reads pays 0.03-0.05 per degree from 3 to 20 deg off
+# sd 3 deg is flat once the nearest distractor is far and the paper's reward pays 0.0055 per degree; the
+# Gaussian term on the very ray the observer reads pays 0.03-0.06 per degree from 3 to 20 deg off
 # (docs/design.md D25). Everything else is context's:
 # context: a context-aware AMP policy (bundled). AMP-fr's style prior and pointing task (forearm rule, as amp-fr,
 # so that its r_max compares like for like) on the amp_fr clips, with K = 4 distractors per episode around the

@@ -70,9 +70,9 @@ class SimConfig:
     pointing_variant: str = "paper"
     pointing_rule: str = "forearm"
     # A sharp precision term beside r_pt, off by default: w_precision * exp(-(angle / precision_sd_deg)^2 / 2).
-    # Why: the paper's r_pt falls only 0.0035 per degree near the target (0.632 on it, 0.542 at 17 deg), too
+    # Why: the paper's r_pt falls only 0.0055 per degree near the target (0.632 on it, 0.542 at 17 deg), too
     # little against the style reward's noise for a policy to learn the last 15 degrees; at sd 10 deg this term
-    # falls 0.03-0.05 per degree from 3 to 20 deg off. precision_ray names the angle: "rule" (the pointing
+    # falls 0.03-0.06 per degree from 3 to 20 deg off. precision_ray names the angle: "rule" (the pointing
     # rule's ray, the angle r_pt uses) or "observer" (the bayes observer's reading ray from context_viewpoint,
     # the line an observer extrapolates; deixis.observer).
     w_precision: float = 0.0

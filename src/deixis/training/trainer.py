@@ -8,6 +8,9 @@ One iteration, in order:
      ``w_G * r_G``, then train the discriminator on those samples and the reference clips;
   4. PPO update; log reward terms, episode statistics and losses (TensorBoard, progress bar);
   5. every ``checkpoint_every`` iterations, write ``checkpoint.pt`` and ``policy.pt`` atomically.
+After each deterministic check on a held-out split whose mean r_max beats every earlier check, the policy is
+also written to ``policy_best.pt``: a checkpoint chosen on the validation split, never on a test split
+(checks swing by 0.03-0.07 r_max, so the last one is not always the best).
 A first Ctrl-C finishes the current iteration, saves and exits; a second one stops at once (the last
 checkpoint stays valid). At the end ``summary.json`` is written.
 
@@ -42,6 +45,7 @@ from deixis.rl.ppo import PPO, collect_rollout
 
 CHECKPOINT_FILE = "checkpoint.pt"
 POLICY_FILE = "policy.pt"
+BEST_POLICY_FILE = "policy_best.pt"
 SUMMARY_FILE = "summary.json"
 #: Per-step info arrays averaged into the training log.
 LOGGED_TERMS = ("reward_pose", "reward_velocity", "reward_end_effector", "reward_com", "reward_imitation",
@@ -272,6 +276,8 @@ class Trainer:
                 log = self.iterate()
                 if self._check is not None and t.eval_every and self.counters.iteration % t.eval_every == 0:
                     evaluation = self.evaluate()
+                    if _beats_every_check(evaluation, self.counters.evaluations):
+                        self.export_policy(self.out / BEST_POLICY_FILE)
                     self.counters.evaluations.append({"iteration": self.counters.iteration,
                                                       "samples": self.counters.samples,
                                                       "wall_seconds": round(self.counters.wall_seconds, 1),
@@ -319,6 +325,10 @@ class Trainer:
                   "wall_seconds": round(self.counters.wall_seconds, 1), "seed": self.exp.train.seed}
         result.update(self.evaluate())
         result["eval_history"] = self.counters.evaluations
+        best = _best_check(self.counters.evaluations)
+        if best is not None:
+            result["best_check"] = {k: best.get(k) for k in ("iteration", "samples", "wall_seconds",
+                                                             "heldout_r_max", "heldout_split")}
         result["training"] = self.record
         return result
 
@@ -373,3 +383,17 @@ def _postfix(log: dict[str, float]) -> str:
         if key in log:
             parts.append(f"{short} {log[key]:.3f}")
     return " ".join(parts)
+
+
+def _best_check(evaluations: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """The first check with the highest held-out mean r_max, or None without held-out checks."""
+    held = [e for e in evaluations if e.get("heldout_r_max")]
+    return max(held, key=lambda e: e["heldout_r_max"][0]) if held else None
+
+
+def _beats_every_check(evaluation: dict[str, Any], earlier: list[dict[str, Any]]) -> bool:
+    """Whether a check's held-out mean r_max is above every earlier one's (the first one always is)."""
+    if not evaluation.get("heldout_r_max"):
+        return False
+    best = _best_check(earlier)
+    return best is None or evaluation["heldout_r_max"][0] > best["heldout_r_max"][0]
