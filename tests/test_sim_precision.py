@@ -101,6 +101,7 @@ def test_bad_precision_values_are_refused_in_one_line(changes, message):
 
 @pytest.mark.parametrize("precise, base, ray, weight", [
     ("anywhere-precise", "anywhere-eye", "rule", 0.3),
+    ("amp-fr-precise", "amp-fr", "rule", 0.3),
     ("context-precise", "context", "observer", 0.25),
 ])
 def test_the_precise_experiments_are_their_base_plus_the_precision_term(precise, base, ray, weight):
