@@ -1,4 +1,5 @@
-"""The precision term: a Gaussian in the pointing angle, of the rule's ray or of the observer's reading ray."""
+"""Precision aids: the precision term (a Gaussian in the pointing angle, of the rule's ray or of the observer's
+reading ray) and the aim observation (the pointing ray and the direction to the target)."""
 
 import math
 import re
@@ -86,7 +87,28 @@ def test_reading_angles_are_zero_along_the_eye_line_seen_from_behind():
     assert np.all(np.degrees(beside) > 5.0)  # beside: the arm line, which misses
 
 
+@pytest.mark.parametrize("rule", ["forearm", "eye_fingertip"])
+def test_the_aim_observation_holds_the_two_directions_whose_angle_the_reward_scores(clips, rule):
+    plain = PointingVecEnv(4, clips, SimConfig(mode="amp", pointing_rule=rule), autoreset=False)
+    env = PointingVecEnv(4, clips, SimConfig(mode="amp", pointing_rule=rule, observe_aim=True), autoreset=False)
+    assert env.layout["aim"] == slice(plain.single_observation_space.shape[0],
+                                      plain.single_observation_space.shape[0] + 6)
+    assert env.single_observation_space.shape[0] == plain.single_observation_space.shape[0] + 6
+    obs, _ = env.reset(seed=5, options={"clip": [0, 1, 0, 1], "init": "rsi"})
+    for _ in range(8):
+        obs, _, _, _, info = env.step(np.zeros((4, 28)))
+        aim = obs[:, env.layout["aim"]].reshape(4, 2, 3)
+        np.testing.assert_allclose(np.linalg.norm(aim, axis=-1), 1.0, atol=1e-5)
+        between = np.arccos(np.clip(np.sum(aim[:, 0] * aim[:, 1], axis=-1), -1, 1))
+        np.testing.assert_allclose(between, info["pointing_angle"], atol=1e-4)
+    # the rest of the observation is the plain env's
+    obs_plain, _ = plain.reset(seed=5, options={"clip": [0, 1, 0, 1], "init": "rsi"})
+    obs_aim, _ = env.reset(seed=5, options={"clip": [0, 1, 0, 1], "init": "rsi"})
+    np.testing.assert_array_equal(obs_aim[:, :obs_plain.shape[1]], obs_plain)
+
+
 @pytest.mark.parametrize("changes, message", [
+    ({"observe_aim": "yes"}, "sim.observe_aim"),
     ({"w_precision": -0.1}, "sim.w_precision must be a finite number >= 0"),
     ({"w_precision": math.nan}, "sim.w_precision must be a finite number"),
     ({"precision_sd_deg": 0}, "sim.precision_sd_deg must be"),
@@ -110,3 +132,9 @@ def test_the_precise_experiments_are_their_base_plus_the_precision_term(precise,
     assert a.sim.with_updates(w_precision=0.0, precision_ray="rule") == b.sim
     assert (a.ppo, a.amp, a.data) == (b.ppo, b.amp, b.data)
     assert a.train.eval_split == b.train.eval_split
+
+
+def test_anywhere_aim_is_anywhere_precise_observing_its_aim():
+    a, b = load_experiment("anywhere-aim"), load_experiment("anywhere-precise")
+    assert a.sim.observe_aim and not b.sim.observe_aim
+    assert a.sim.with_updates(observe_aim=False) == b.sim and (a.ppo, a.amp, a.data) == (b.ppo, b.amp, b.data)

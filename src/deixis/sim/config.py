@@ -112,6 +112,11 @@ class SimConfig:
     # from context_viewpoint ("facing", "beside" or "behind"; deixis.observer.VIEWPOINTS).
     w_legibility: float = 0.0
     context_viewpoint: str = "facing"
+    # ----- observation ----------------------------------------------------------------------------
+    # Also observe the aim (deixis.sim.observations): the pointing ray's unit direction and tip -> target's,
+    # in the heading frame. Why: the pointing angle is a nonlinear function of several bodies (eye, fingertip
+    # or elbow, wrist) that the policy would otherwise have to compute from positions to the degree.
+    observe_aim: bool = False
     # ----- AMP ------------------------------------------------------------------------------------
     amp_frames: int = 2  # consecutive control-rate frames per discriminator sample
 
@@ -139,6 +144,8 @@ class SimConfig:
         for name, allowed in self.CHOICES.items():
             check_choice(f"sim.{name}", getattr(self, name), tuple(allowed))
         check_ranges(self, self.RANGES, "sim")
+        if not isinstance(self.observe_aim, bool):
+            raise DeixisError(f"sim.observe_aim must be true or false, got {self.observe_aim!r}")
         for name, spec in self.RANGES.items():
             if spec.integer:
                 object.__setattr__(self, name, int(getattr(self, name)))

@@ -27,9 +27,9 @@ from deixis.sim import rewards as rw
 from deixis.sim.amp import AMP_FEATURE_DIM, KEY_BODY_INDICES, amp_features
 from deixis.sim.config import SimConfig
 from deixis.sim.goals import sample_space_targets, side_hands
-from deixis.sim.observations import (context_observation, end_effector_positions, goal_observation,
-                                     joint_rotations, joint_velocity_vector, observation_dim, observation_layout,
-                                     state_observation)
+from deixis.sim.observations import (aim_observation, context_observation, end_effector_positions,
+                                     goal_observation, joint_rotations, joint_velocity_vector, observation_dim,
+                                     observation_layout, state_observation)
 from deixis.sim.physics import BatchPhysics
 from deixis.sim.reference import END_EFFECTOR_INDICES, ReferenceBank
 
@@ -104,8 +104,8 @@ class PointingVecEnv(VectorEnv):
         self.physics = BatchPhysics(num_envs, cfg.timestep, cfg.substeps, cfg.nthread, cfg.pd_unclamped_damping)
         self.control_dt = cfg.control_dt
         self.n_context = cfg.context_objects
-        self.layout = observation_layout(self.with_phase, self.n_context)
-        dim = observation_dim(self.with_phase, self.n_context)
+        self.layout = observation_layout(self.with_phase, self.n_context, cfg.observe_aim)
+        dim = observation_dim(self.with_phase, self.n_context, cfg.observe_aim)
         self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (dim,), np.float32)
         self.single_action_space = gym.spaces.Box(-1.0, 1.0, (humanoid().joint_ranges.shape[0],), np.float32)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
@@ -269,11 +269,24 @@ class PointingVecEnv(VectorEnv):
         if self.n_context:
             parts.append(context_observation(kin.body_pos[:, 0], kin.heading, self.context[sel],
                                              self.context_mask[sel]))
+        if self.config.observe_aim:
+            origin, tip = self._ray(kin, sel)
+            parts.append(aim_observation(kin.heading, origin, tip, self.target[sel]))
         obs = np.concatenate(parts, axis=1)
         if not np.isfinite(obs).all():  # only a blown-up env; its episode ends this step
             np.nan_to_num(obs, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         self._obs[sel] = obs
         return self._obs[sel]
+
+    def _ray(self, kin: Kinematics, sel: slice | np.ndarray = slice(None)) -> tuple[np.ndarray, np.ndarray]:
+        """(origin, tip) world points of the pointing ray under the pointing rule, for rows ``sel`` (``kin`` holds
+        those rows only)."""
+        rows = np.arange(len(kin.body_pos))
+        hand = self.hand[sel]
+        if self.config.pointing_rule == "forearm":
+            return kin.body_pos[rows, self._elbow[hand]], kin.body_pos[rows, self._wrist[hand]]
+        sites = self.physics.site_pos[sel]
+        return sites[:, self._eye], sites[rows, self._fingertip[hand]]
 
     def _phase(self) -> np.ndarray:
         """Reference time over clip duration, or (without a reference) elapsed time over episode length."""
@@ -288,12 +301,7 @@ class PointingVecEnv(VectorEnv):
         cfg, phys = self.config, self.physics
         kin = self._kinematics() if kin is None else kin
         n = self.num_envs
-        if cfg.pointing_rule == "forearm":
-            origin = kin.body_pos[np.arange(n), self._elbow[self.hand]]
-            tip = kin.body_pos[np.arange(n), self._wrist[self.hand]]
-        else:
-            origin = phys.site_pos[:, self._eye]
-            tip = phys.site_pos[np.arange(n), self._fingertip[self.hand]]
+        origin, tip = self._ray(kin)
         r_task, angle = rw.pointing_task_reward(origin, tip, self.target, cfg.pointing_variant)
         terms = {key: np.zeros(n) for key in REWARD_TERMS}
         r_imit = np.zeros(n)

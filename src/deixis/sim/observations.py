@@ -5,7 +5,9 @@ Layout of one observation (``observation_layout`` gives the slices):
   15 bodies (90) | body linear velocities (45) | body angular velocities (45) | phase (1, deepmimic only) |
   goal: target position rel. root (3) + one-hot pointing hand (2, order ``HANDS``) | context (``SimConfig.
   context_objects`` K > 0 only): K slots of (distractor position rel. root in the heading frame, mask bit),
-  4 numbers each, zeros in empty slots.
+  4 numbers each, zeros in empty slots | aim (``SimConfig.observe_aim`` only, 6): the unit direction of the
+  pointing ray (origin -> tip under the pointing rule) and the unit direction tip -> target, both in the
+  heading frame; their angle is the pointing angle that the reward scores.
 """
 
 from __future__ import annotations
@@ -19,14 +21,16 @@ N_BODIES = 15
 STATE_DIM = 1 + 3 * (N_BODIES - 1) + 6 * N_BODIES + 3 * N_BODIES + 3 * N_BODIES
 GOAL_DIM = 3 + len(HANDS)
 CONTEXT_SLOT_DIM = 4  # x, y, z in the heading frame relative to the root, then the mask bit
+AIM_DIM = 6  # the pointing ray's unit direction, then tip -> target's, in the heading frame
 
 
-def observation_dim(with_phase: bool, context_objects: int = 0) -> int:
-    return STATE_DIM + int(with_phase) + GOAL_DIM + CONTEXT_SLOT_DIM * context_objects
+def observation_dim(with_phase: bool, context_objects: int = 0, aim: bool = False) -> int:
+    return STATE_DIM + int(with_phase) + GOAL_DIM + CONTEXT_SLOT_DIM * context_objects + AIM_DIM * int(aim)
 
 
-def observation_layout(with_phase: bool, context_objects: int = 0) -> dict[str, slice]:
-    """Named slices of the observation vector (``context`` only when there are context objects)."""
+def observation_layout(with_phase: bool, context_objects: int = 0, aim: bool = False) -> dict[str, slice]:
+    """Named slices of the observation vector (``context`` only when there are context objects, ``aim`` only
+    when asked for)."""
     sizes = [("root_height", 1), ("body_pos", 3 * (N_BODIES - 1)), ("body_rot", 6 * N_BODIES),
              ("body_linvel", 3 * N_BODIES), ("body_angvel", 3 * N_BODIES)]
     if with_phase:
@@ -34,6 +38,8 @@ def observation_layout(with_phase: bool, context_objects: int = 0) -> dict[str, 
     sizes += [("target", 3), ("hand", len(HANDS))]
     if context_objects > 0:
         sizes.append(("context", CONTEXT_SLOT_DIM * context_objects))
+    if aim:
+        sizes.append(("aim", AIM_DIM))
     out, start = {}, 0
     for name, size in sizes:
         out[name] = slice(start, start + size)
@@ -118,3 +124,12 @@ def joint_velocity_vector(root_angvel_world: np.ndarray, joint_vel: np.ndarray) 
 def end_effector_positions(body_pos: np.ndarray, heading: np.ndarray, indices: np.ndarray) -> np.ndarray:
     """(N, k, 3) end-effector positions relative to the root, in the heading frame."""
     return to_frame(heading, body_pos[:, indices] - body_pos[:, :1])
+
+
+def aim_observation(heading: np.ndarray, origin: np.ndarray, tip: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """(N, 6): the unit pointing ray origin -> tip, then the unit direction tip -> target, in the heading frame
+    (rows (N, 3, 3) of ``heading``; points (N, 3) in the world). A zero-length vector stays zero."""
+    vectors = np.stack([tip - origin, target - tip], axis=1)
+    norms = np.linalg.norm(vectors, axis=-1, keepdims=True)
+    units = np.divide(vectors, norms, out=np.zeros_like(vectors), where=norms > 1e-9)
+    return to_frame(heading, units).reshape(len(origin), AIM_DIM)
