@@ -128,7 +128,9 @@ def describe(policy, onnx_name: str) -> dict[str, Any]:
             "clip": float(normalizer.clip), "eps": float(normalizer.eps),
             "frames": "the character's heading frame (yaw removed, z up, origin at the root; deixis.sim.observations): "
                       "body positions relative to the root, rotations as 6-D tangent/normal, velocities; target "
-                      "relative to the root (m); phase (deepmimic policies only) = elapsed / clip duration",
+                      "relative to the root (m); phase (deepmimic policies only) = elapsed / clip duration; aim (sim "
+                      "observe_aim policies only): the unit pointing ray (origin -> tip under the sim's pointing_rule) "
+                      "and the unit direction tip -> target",
             "hand_one_hot_order": list(HANDS),
         },
         "action": action,
