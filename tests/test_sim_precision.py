@@ -124,7 +124,7 @@ def test_bad_precision_values_are_refused_in_one_line(changes, message):
 @pytest.mark.parametrize("precise, base, ray, weight", [
     ("anywhere-precise", "anywhere-eye", "rule", 0.3),
     ("amp-fr-precise", "amp-fr", "rule", 0.3),
-    ("context-precise", "context", "observer", 0.25),
+    ("context-precise", "context-plain", "observer", 0.25),
 ])
 def test_the_precise_experiments_are_their_base_plus_the_precision_term(precise, base, ray, weight):
     a, b = load_experiment(precise), load_experiment(base)
@@ -139,3 +139,9 @@ def test_the_aim_experiments_are_their_precise_ones_observing_their_aim(aim, pre
     a, b = load_experiment(aim), load_experiment(precise)
     assert a.sim.observe_aim and not b.sim.observe_aim
     assert a.sim.with_updates(observe_aim=False) == b.sim and (a.ppo, a.amp, a.data) == (b.ppo, b.amp, b.data)
+
+
+@pytest.mark.parametrize("bundled, run", [("context", "context-precise")])
+def test_a_bundled_experiment_is_the_run_it_came_from_but_for_its_name(bundled, run):
+    a, b = load_experiment(bundled), load_experiment(run)
+    assert (a.sim, a.ppo, a.amp, a.data, a.train) == (b.sim, b.ppo, b.amp, b.data, b.train)

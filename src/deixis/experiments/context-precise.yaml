@@ -1,9 +1,9 @@
-# context-precise: context plus the precision term on the facing bayes observer's reading ray (sim.w_precision
+# context-precise: context-plain plus the precision term on the facing bayes observer's reading ray (sim.w_precision
 # 0.25 at sd 10 deg). Why: context plateaued with its reading 11.3 deg off (median), where legibility at
 # sd 3 deg is flat once the nearest distractor is far and the paper's reward pays 0.0055 per degree; the
 # Gaussian term on the very ray the observer reads pays 0.03-0.06 per degree from 3 to 20 deg off
-# (docs/design.md D25). Everything else is context's:
-# context: a context-aware AMP policy (bundled). AMP-fr's style prior and pointing task (forearm rule, as amp-fr,
+# (docs/design.md D25). Everything else is context-plain's:
+# context-plain: the first context-aware AMP policy. AMP-fr's style prior and pointing task (forearm rule, as amp-fr,
 # so that its r_max compares like for like) on the amp_fr clips, with K = 4 distractors per episode around the
 # target and a legibility reward: the bayes observer's posterior of the target among target + distractors,
 # read from the "facing" viewpoint (deixis.observer). The task half of the reward (0.5) is split evenly between
@@ -17,7 +17,7 @@
 # Distractors at 5, 10, 20 or 40 degrees from the target as seen from the eye at reset, one separation per
 # episode: small separations are where aiming the gesture well matters.
 name: context-precise
-description: context plus a sharp precision term on the facing observer's reading ray (w_precision 0.25, sd 10 deg)
+description: context-plain plus a sharp precision term on the facing observer's reading ray (w_precision 0.25, sd 10 deg)
 data:
   source: dataset
   selection: amp_fr
