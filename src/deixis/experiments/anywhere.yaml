@@ -1,4 +1,13 @@
-# anywhere (bundled; the anywhere-eye run, this file but for its name):  point anywhere around the character, with the eye-fingertip rule (how people aim: the fingertip on the eye-target line).
+# anywhere (bundled; the anywhere-aim run, this file but for its name):
+# anywhere-aim: anywhere-precise plus the aim observation (sim.observe_aim: the eye-fingertip ray's unit
+# direction and the fingertip -> target direction, in the heading frame). Why: anywhere-precise still missed
+# by 9 deg median on val360 after 2 M samples; the policy had to work the angle it is paid for out of body
+# positions, to the degree (docs/design.md D25). Everything else is anywhere-precise's:
+# anywhere-precise: anywhere-eye plus the precision term (sim.w_precision 0.3 at sd 10 deg on the eye-fingertip
+# ray). Why: anywhere-eye plateaued at 17 deg median on test360 after 2 M samples, where the paper's pointing
+# reward pays only 0.0055 per degree; the Gaussian term pays 0.03-0.06 per degree from 3 to 20 deg off
+# (docs/design.md D25). Everything else is anywhere-eye's:
+# anywhere-eye: point anywhere around the character, with the eye-fingertip rule (how people aim: the fingertip on the eye-target line).
 # AMP style on every training movement (front and back targets) cut to the raising phase, and the pointing task
 # reward (0.5 / 0.5, as amp-fr). Targets (deixis.sim.goals): half the episodes take their clip's recorded target
 # (jittered in a 0.2 m cube), the others one drawn anywhere: azimuth -180..180 degrees, horizontal distance
@@ -6,7 +15,7 @@
 # side, with 20% across the body as in the recordings. The periodic check looks at val360 (front and back).
 # anywhere-eye and anywhere-forearm differ only in sim.pointing_rule; README "Point anywhere" compares them.
 name: anywhere
-description: point anywhere around the character (AMP on all training movements, eye-fingertip rule); the bundled policy
+description: point anywhere around the character; the bundled policy (anywhere-precise plus the aim observation)
 data:
   source: dataset
   selection: anywhere
@@ -16,6 +25,10 @@ sim:
   w_imitation: 0.5
   w_task: 0.5
   pointing_rule: eye_fingertip
+  w_precision: 0.3
+  precision_sd_deg: 10.0
+  precision_ray: rule
+  observe_aim: true
   # Half the episodes start at a clip's first frame (at rest), not the 0.9 of amp-fr: with 0.9 only 3.5% of
   # episodes began at rest with a target behind, and after 2 M samples the policy pointed 70-87 deg off
   # behind, its pelvis never turning (evaluation starts every episode at rest).
