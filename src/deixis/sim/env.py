@@ -6,7 +6,7 @@ terminations for all envs as numpy array operations. Only the resets of finished
 
 Context (``SimConfig.context_objects`` K > 0, off by default): each episode draws K distractors around its
 target (``deixis.context``), observed in K slots after the goal and, with ``w_legibility`` > 0, rewarded
-through the ``bayes`` observer's legibility of the target among them (``rewards.legibility_reward``).
+through the ``bayes`` observer's legibility of the target among them (``rewards.legibility_reward``'s number).
 """
 
 from __future__ import annotations
@@ -318,16 +318,18 @@ class PointingVecEnv(VectorEnv):
         else:
             reward = r_task.copy()
         extra = {}
-        pose = Pose(kin.body_pos, kin.body_rot, phys.site_pos, None)
+        observer_precision = cfg.w_precision > 0 and cfg.precision_ray == "observer"
+        if self.n_context or observer_precision:  # the reading ray's angles to target (column 0) and distractors
+            pose = Pose(kin.body_pos, kin.body_rot, phys.site_pos, None)
+            objects = self.target[:, None] if not self.n_context else np.concatenate(
+                [self.target[:, None], self.context], axis=1)
+            reading = rw.reading_angles(pose, self.hand, objects, cfg.context_viewpoint)
         if cfg.w_precision > 0:
-            precise_angle = angle if cfg.precision_ray == "rule" else rw.reading_angles(
-                pose, self.hand, self.target[:, None], cfg.context_viewpoint)[:, 0]
-            precise = rw.precision_reward(precise_angle, cfg.precision_sd_deg)
+            precise = rw.precision_reward(reading[:, 0] if observer_precision else angle, cfg.precision_sd_deg)
             reward = reward + cfg.w_precision * precise
             extra["reward_precision"] = precise
         if self.n_context:  # legibility among the target and the distractors (logged even at weight 0)
-            legible = rw.legibility_reward(pose, self.hand, self.target, self.context, self.context_mask,
-                                           cfg.context_viewpoint)
+            legible = rw.legibility_from_angles(reading, self.context_mask)
             if cfg.w_legibility > 0:
                 reward = reward + cfg.w_legibility * legible
             extra["reward_legibility"] = legible

@@ -95,14 +95,19 @@ def legibility_reward(pose: Pose, hand_index: np.ndarray, target: np.ndarray, di
 
     The same number as ``deixis.observer.observe(pose, hand, [target, *distractors], "bayes", view)[:, 0]``,
     vectorised over envs with mixed hands; masked-out distractors do not count (with none left it is 1)."""
-    n = len(np.asarray(hand_index))
     objects = np.concatenate([np.asarray(target, float)[:, None], np.asarray(distractors, float)], axis=1)
-    valid = np.ones(objects.shape[:2], dtype=bool)
+    return legibility_from_angles(reading_angles(pose, hand_index, objects, view), mask, sd_deg)
+
+
+def legibility_from_angles(angles: np.ndarray, mask: np.ndarray | None = None,
+                           sd_deg: float = ANGULAR_SD_DEG) -> np.ndarray:
+    """``legibility_reward`` from the reading ray's angles (N, 1 + K) to the target (column 0) and the K
+    distractors, whose ``mask`` (N, K) is set (all when None): for a caller that already has the angles."""
+    valid = np.ones(angles.shape, dtype=bool)
     if mask is not None:
         valid[:, 1:] = np.asarray(mask, bool)
-    angles = reading_angles(pose, hand_index, objects, view)
     kappa = 1.0 / np.radians(sd_deg) ** 2
     log_lik = np.where(valid, kappa * np.cos(angles), -np.inf)
-    log_lik -= log_lik.max(axis=1, keepdims=True) if n else 0.0
+    log_lik -= log_lik.max(axis=1, keepdims=True) if len(angles) else 0.0
     post = np.exp(log_lik)
     return post[:, 0] / post.sum(axis=1)
