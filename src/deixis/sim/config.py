@@ -78,6 +78,12 @@ class SimConfig:
     w_precision: float = 0.0
     precision_sd_deg: float = 10.0
     precision_ray: str = "rule"
+    # The task's rewards (pointing, precision, legibility) pay only from task_onset_s into the movement (the
+    # reference clock: the clip's time for reference starts, time since reset for rest starts); 0 = always.
+    # Why: with gamma 0.95 a policy paid from the first step raised its arm in 0.25 s, three times faster than
+    # the recordings, and the style reward did not hold it back; with no pay before onset, when to arrive is
+    # left to the style reward (docs/design.md D26). Evaluation measures the ungated pointing reward.
+    task_onset_s: float = 0.0
     # ----- goal -----------------------------------------------------------------------------------
     # "clip": the clip's Target; "region": uniform in target_region; "space": anywhere around the character
     # (deixis.sim.goals): a fraction clip_target_fraction of the envs with a reference take their clip's
@@ -133,7 +139,7 @@ class SimConfig:
         "com_scale": non_negative(), "target_jitter": non_negative(), "amp_frames": at_least(1),
         "context_objects": Range(0.0, float(MAX_CONTEXT_OBJECTS), integer=True),
         "context_clutter_half_size": positive(), "w_legibility": non_negative(),
-        "w_precision": non_negative(), "precision_sd_deg": Range(0.0, 90.0, low_open=True),
+        "w_precision": non_negative(), "task_onset_s": Range(0.0, 10.0), "precision_sd_deg": Range(0.0, 90.0, low_open=True),
         "clip_target_fraction": fraction(), "cross_hand_fraction": fraction(),
     }
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {

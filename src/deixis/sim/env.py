@@ -121,6 +121,10 @@ class PointingVecEnv(VectorEnv):
         self.clip_id = np.full(n, -1)  # reference clip per env, -1 = none
         self.ref_time = np.zeros(n)  # reference clock (s, clip time)
         self.elapsed = np.zeros(n)  # time since the episode's reset (s)
+        # When, on the elapsed clock, the movement toward the current target began (s): at the reset, or for a
+        # clip's own target at the clip's frame 0 (before the reset for an RSI start); sim.task_onset_s counts
+        # from it.
+        self.movement_start = np.zeros(n)
         self.episode_len = np.ones(n)
         self.target = np.zeros((n, 3))  # world frame
         self.hand = np.zeros(n, dtype=int)  # index into HANDS
@@ -227,6 +231,7 @@ class PointingVecEnv(VectorEnv):
         if hand is not None and hand not in HANDS:
             raise DeixisError(f"set_goal: hand must be one of {HANDS}, got {hand!r}")
         self.target[ids] = target
+        self.movement_start[ids] = self.elapsed[ids]
         if hand is not None:
             self.hand[ids] = HANDS.index(hand)
         if self.n_context:
@@ -303,6 +308,10 @@ class PointingVecEnv(VectorEnv):
         n = self.num_envs
         origin, tip = self._ray(kin)
         r_task, angle = rw.pointing_task_reward(origin, tip, self.target, cfg.pointing_variant)
+        # the task pays from its onset on (1 or 0 per env); r_task itself is reported ungated
+        paid = 1.0
+        if cfg.task_onset_s > 0:
+            paid = (self.elapsed - self.movement_start >= cfg.task_onset_s - 1e-9).astype(float)
         terms = {key: np.zeros(n) for key in REWARD_TERMS}
         r_imit = np.zeros(n)
         has_ref = self.clip_id >= 0
@@ -312,11 +321,11 @@ class PointingVecEnv(VectorEnv):
                 terms[key] = np.where(has_ref, terms[key], 0.0)
             r_imit = np.where(has_ref, r_imit, 0.0)
         if cfg.mode == "deepmimic":
-            reward = rw.combined_reward(r_imit, r_task, cfg.w_imitation, cfg.w_task)
+            reward = rw.combined_reward(r_imit, paid * r_task, cfg.w_imitation, cfg.w_task)
         elif cfg.mode == "amp":  # the trainer adds w_imitation * style reward
-            reward = cfg.w_task * r_task
+            reward = cfg.w_task * paid * r_task
         else:
-            reward = r_task.copy()
+            reward = paid * r_task
         extra = {}
         observer_precision = cfg.w_precision > 0 and cfg.precision_ray == "observer"
         if self.n_context or observer_precision:  # the reading ray's angles to target (column 0) and distractors
@@ -326,12 +335,12 @@ class PointingVecEnv(VectorEnv):
             reading = rw.reading_angles(pose, self.hand, objects, cfg.context_viewpoint)
         if cfg.w_precision > 0:
             precise = rw.precision_reward(reading[:, 0] if observer_precision else angle, cfg.precision_sd_deg)
-            reward = reward + cfg.w_precision * precise
+            reward = reward + cfg.w_precision * paid * precise
             extra["reward_precision"] = precise
         if self.n_context:  # legibility among the target and the distractors (logged even at weight 0)
             legible = rw.legibility_from_angles(reading, self.context_mask)
             if cfg.w_legibility > 0:
-                reward = reward + cfg.w_legibility * legible
+                reward = reward + cfg.w_legibility * paid * legible
             extra["reward_legibility"] = legible
         return {"reward": reward, **terms, "reward_imitation": r_imit, "reward_pointing": r_task, **extra,
                 "pointing_angle": angle, "phase": self._phase(), "has_reference": has_ref.copy()}
@@ -406,15 +415,17 @@ class PointingVecEnv(VectorEnv):
         self.episode_len[ids] = np.maximum(length, self.control_dt)
         self._episode_return[ids] = 0.0
 
-        self.target[ids], self.hand[ids] = self._sample_goal(clip, options)
+        self.target[ids], self.hand[ids], own_target = self._sample_goal(clip, options)
+        self.movement_start[ids] = np.where(own_target, -start_time, 0.0)
         if self.n_context:  # after the goal, so that the goals drawn per seed match a context-free env's
             self._draw_context(ids, options)
         self._observe(self._kinematics(ids), ids)
         if cfg.mode == "amp":
             self._amp_history[ids] = np.nan_to_num(self.current_amp_features(ids))[:, None, :]
 
-    def _sample_goal(self, clip: np.ndarray, options: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-        """World targets (n, 3) and hand indices (n,) for envs being reset with reference clips ``clip``."""
+    def _sample_goal(self, clip: np.ndarray, options: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World targets (n, 3), hand indices (n,) and whether each target is its reference clip's own (n,), for
+        envs being reset with reference clips ``clip``."""
         cfg, ref, rng = self.config, self.reference, self._rng
         n = len(clip)
         source = clip.copy()
@@ -457,7 +468,7 @@ class PointingVecEnv(VectorEnv):
             if cfg.hand == "clip" and ref is not None:
                 clip_hand = np.where(source >= 0, ref.hand[np.maximum(source, 0)], -1)
                 hand = np.where(clip_hand >= 0, clip_hand, hand)
-        return target, hand
+        return target, hand, from_clip & (clip >= 0)
 
     def _draw_context(self, ids: np.ndarray, options: dict[str, Any]) -> None:
         """Distractors of envs ``ids`` around their (already set) targets: given by the ``context`` option, or
