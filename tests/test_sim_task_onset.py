@@ -99,8 +99,8 @@ def test_bad_onsets_are_refused_in_one_line(value, message):
 
 
 @pytest.mark.parametrize("timed, base, onset, more", [
-    ("anywhere-timed", "anywhere", 0.7, {}),
-    ("context-timed", "context", 0.5, {"observe_aim": False}),
+    ("anywhere-timed", "anywhere-aim", 0.7, {}),
+    ("context-timed", "context-precise", 0.5, {"observe_aim": False}),
 ])
 def test_the_timed_experiments_are_their_base_plus_the_onset(timed, base, onset, more):
     a, b = load_experiment(timed), load_experiment(base)

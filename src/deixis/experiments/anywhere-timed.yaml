@@ -1,11 +1,10 @@
-# anywhere-timed: anywhere (the bundled anywhere-aim run) plus a task onset (sim.task_onset_s 0.7): the pointing and
+# anywhere-timed: anywhere-aim plus a task onset (sim.task_onset_s 0.7): the pointing and
 # precision rewards pay only from 0.7 s after the movement toward the target began. Why: anywhere raised its arm
 # to the target in 0.25-0.3 s from rest, the recordings in 0.6-1.0 s, and its reward curve's jerk was twice
 # theirs (33.0 against 16.7 on the front test split, eye-fingertip rule); paid from the first step, with gamma
 # 0.95, arriving early was worth more than moving like the recordings. 0.7 s is under the earliest recorded
 # eye-fingertip peak of the held-out splits (0.87 s), so the evaluation's horizon still holds the apex
-# (docs/design.md D26). Everything else is anywhere's:
-# anywhere (bundled; the anywhere-aim run, this file but for its name):
+# (docs/design.md D26). Everything else is anywhere-aim's:
 # anywhere-aim: anywhere-precise plus the aim observation (sim.observe_aim: the eye-fingertip ray's unit
 # direction and the fingertip -> target direction, in the heading frame). Why: anywhere-precise still missed
 # by 9 deg median on val360 after 2 M samples; the policy had to work the angle it is paid for out of body
@@ -22,7 +21,7 @@
 # side, with 20% across the body as in the recordings. The periodic check looks at val360 (front and back).
 # anywhere-eye and anywhere-forearm differ only in sim.pointing_rule; README "Point anywhere" compares them.
 name: anywhere-timed
-description: anywhere plus a task onset of 0.7 s (no task reward before a person would reach the apex)
+description: anywhere-aim plus a task onset of 0.7 s (no task reward before a person would reach the apex)
 data:
   source: dataset
   selection: anywhere
