@@ -134,7 +134,8 @@ def test_the_precise_experiments_are_their_base_plus_the_precision_term(precise,
     assert a.train.eval_split == b.train.eval_split
 
 
-@pytest.mark.parametrize("aim, precise", [("anywhere-aim", "anywhere-precise"), ("amp-fr-aim", "amp-fr-precise")])
+@pytest.mark.parametrize("aim, precise", [("anywhere-aim", "anywhere-precise"), ("amp-fr-aim", "amp-fr-precise"),
+                                         ("context-aim", "context-precise")])
 def test_the_aim_experiments_are_their_precise_ones_observing_their_aim(aim, precise):
     a, b = load_experiment(aim), load_experiment(precise)
     assert a.sim.observe_aim and not b.sim.observe_aim
