@@ -1,5 +1,12 @@
-# context (bundled; the context-precise run, this file but for its name):
-# context-plain plus the precision term on the facing bayes observer's reading ray (sim.w_precision
+# context (bundled; the context-timed run, this file but for its name):
+# context-timed: context-precise plus a task onset (sim.task_onset_s 0.5) and the aim
+# observation (sim.observe_aim). Why the onset: context raised its arm in 0.15 s, overshot and settled, with a
+# reward-curve jerk of 102.6 against the recordings' 30.6 and its style distance 3.1 cm above amp-fr's; paid
+# from the first step, arriving early was worth more than moving like the recordings. 0.5 s is under the
+# earliest recorded forearm-rule peak of the held-out splits (0.53 s). Why the aim observation: it gave
+# anywhere 0.03-0.05 r_max at equal samples, and context's front r_max is 0.024 under amp-fr's (docs/design.md
+# D25, D26). Everything else is context-precise's:
+# context-precise: context-plain plus the precision term on the facing bayes observer's reading ray (sim.w_precision
 # 0.25 at sd 10 deg). Why: context plateaued with its reading 11.3 deg off (median), where legibility at
 # sd 3 deg is flat once the nearest distractor is far and the paper's reward pays 0.0055 per degree; the
 # Gaussian term on the very ray the observer reads pays 0.03-0.06 per degree from 3 to 20 deg off
@@ -18,7 +25,7 @@
 # Distractors at 5, 10, 20 or 40 degrees from the target as seen from the eye at reset, one separation per
 # episode: small separations are where aiming the gesture well matters.
 name: context
-description: the bundled context policy (context-plain plus a sharp precision term on the facing observer's reading ray (w_precision 0.25, sd 10 deg))
+description: the bundled context policy (context-precise plus a task onset of 0.5 s and the aim observation)
 data:
   source: dataset
   selection: amp_fr
@@ -46,6 +53,8 @@ sim:
   context_mode: separation
   context_separation_deg: [5, 10, 20, 40]
   context_viewpoint: facing
+  task_onset_s: 0.5
+  observe_aim: true
 ppo:
   actor_hidden: [512, 256]
   critic_hidden: [512, 256]
