@@ -201,10 +201,11 @@ def test_ctrl_c_saves_and_resume_matches_the_uninterrupted_run(tmp_path, capsys)
     straight = checked_trainer(tiny(iterations=4), tmp_path / "straight")
     straight.train()
     stopped = checked_trainer(tiny(iterations=4), tmp_path / "run", cls=InterruptedTrainer)
+    before = signal.getsignal(signal.SIGINT)  # default_int_handler, or SIG_IGN under nohup / a background job
     result = stopped.train()
     assert result == {"interrupted": True, "iteration": 2}  # the iteration in flight was finished, then saved
     assert "--resume" in capsys.readouterr().out
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler was restored
+    assert signal.getsignal(signal.SIGINT) is before  # the handler was restored
     resumed = checked_trainer(tiny(iterations=4), tmp_path / "run")
     resumed.train(resume=True)
     for key, value in params(straight).items():
