@@ -78,8 +78,8 @@ class SimConfig:
     w_precision: float = 0.0
     precision_sd_deg: float = 10.0
     precision_ray: str = "rule"
-    # The task's rewards (pointing, precision, legibility) pay only from task_onset_s into the movement (the
-    # reference clock: the clip's time for reference starts, time since reset for rest starts); 0 = always.
+    # The task's rewards (pointing, precision, legibility) pay only from task_onset_s after the movement toward
+    # the current target began (the clip's frame 0 for a clip's own target, else the reset or set_goal); 0 = always.
     # Why: with gamma 0.95 a policy paid from the first step raised its arm in 0.25 s, three times faster than
     # the recordings, and the style reward did not hold it back; with no pay before onset, when to arrive is
     # left to the style reward (docs/design.md D26). Evaluation measures the ungated pointing reward.
