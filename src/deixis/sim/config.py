@@ -84,6 +84,13 @@ class SimConfig:
     # the recordings, and the style reward did not hold it back; with no pay before onset, when to arrive is
     # left to the style reward (docs/design.md D26). Evaluation measures the ungated pointing reward.
     task_onset_s: float = 0.0
+    # AMP mode only, off by default: beside the style reward, w_tracking * DeepMimic's imitation reward (the
+    # weighted pose, velocity, end-effector and centre-of-mass terms above) against the episode's clip, paid
+    # only in episodes that point at their clip's own target, where the recorded movement is the right one for
+    # the task. Why: AMP judges a motion's frames, not its path to this target; the policies that point most
+    # precisely raised the pointing wrist 28 cm from the recorded path (amp-fr 18 cm) while ending near the
+    # recorded apex (docs/design.md D29). Past the clip's end the reference holds its last frame (the apex).
+    w_tracking: float = 0.0
     # ----- goal -----------------------------------------------------------------------------------
     # "clip": the clip's Target; "region": uniform in target_region; "space": anywhere around the character
     # (deixis.sim.goals): a fraction clip_target_fraction of the envs with a reference take their clip's
@@ -139,7 +146,7 @@ class SimConfig:
         "com_scale": non_negative(), "target_jitter": non_negative(), "amp_frames": at_least(1),
         "context_objects": Range(0.0, float(MAX_CONTEXT_OBJECTS), integer=True),
         "context_clutter_half_size": positive(), "w_legibility": non_negative(),
-        "w_precision": non_negative(), "task_onset_s": Range(0.0, 10.0), "precision_sd_deg": Range(0.0, 90.0, low_open=True),
+        "w_precision": non_negative(), "w_tracking": non_negative(), "task_onset_s": Range(0.0, 10.0), "precision_sd_deg": Range(0.0, 90.0, low_open=True),
         "clip_target_fraction": fraction(), "cross_hand_fraction": fraction(),
     }
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
@@ -180,6 +187,9 @@ class SimConfig:
             raise DeixisError(f"sim.context_separation_deg must be a non-empty list of angles in (0, 180) degrees, "
                               f"got {seps!r}")
         object.__setattr__(self, "context_separation_deg", tuple(float(v) for v in seps))
+        if self.w_tracking > 0 and self.mode != "amp":
+            raise DeixisError(f"sim.w_tracking = {self.w_tracking:g} belongs to sim.mode amp; in {self.mode} mode "
+                              "the imitation reward is sim.w_imitation")
         if self.w_legibility > 0 and self.context_objects == 0:
             raise DeixisError(f"sim.w_legibility = {self.w_legibility:g} needs sim.context_objects > 0 "
                               "(no distractors to be legible among)")

@@ -125,6 +125,7 @@ class PointingVecEnv(VectorEnv):
         # clip's own target at the clip's frame 0 (before the reset for an RSI start); sim.task_onset_s counts
         # from it.
         self.movement_start = np.zeros(n)
+        self.own_target = np.zeros(n, dtype=bool)  # the env points at its clip's own target (sim.w_tracking pays)
         self.episode_len = np.ones(n)
         self.target = np.zeros((n, 3))  # world frame
         self.hand = np.zeros(n, dtype=int)  # index into HANDS
@@ -232,6 +233,7 @@ class PointingVecEnv(VectorEnv):
             raise DeixisError(f"set_goal: hand must be one of {HANDS}, got {hand!r}")
         self.target[ids] = target
         self.movement_start[ids] = self.elapsed[ids]
+        self.own_target[ids] = False  # the clip's recorded movement no longer goes to this target
         if hand is not None:
             self.hand[ids] = HANDS.index(hand)
         if self.n_context:
@@ -320,10 +322,16 @@ class PointingVecEnv(VectorEnv):
             for key in terms:
                 terms[key] = np.where(has_ref, terms[key], 0.0)
             r_imit = np.where(has_ref, r_imit, 0.0)
+        if cfg.mode == "amp" and cfg.w_tracking > 0:
+            tracked = has_ref & self.own_target
+            if tracked.any():
+                terms, r_imit = self._imitation_terms(kin)
+                terms = {key: np.where(tracked, value, 0.0) for key, value in terms.items()}
+                r_imit = np.where(tracked, r_imit, 0.0)
         if cfg.mode == "deepmimic":
             reward = rw.combined_reward(r_imit, paid * r_task, cfg.w_imitation, cfg.w_task)
         elif cfg.mode == "amp":  # the trainer adds w_imitation * style reward
-            reward = cfg.w_task * paid * r_task
+            reward = cfg.w_task * paid * r_task + cfg.w_tracking * r_imit
         else:
             reward = paid * r_task
         extra = {}
@@ -417,6 +425,7 @@ class PointingVecEnv(VectorEnv):
 
         self.target[ids], self.hand[ids], own_target = self._sample_goal(clip, options)
         self.movement_start[ids] = np.where(own_target, -start_time, 0.0)
+        self.own_target[ids] = own_target
         if self.n_context:  # after the goal, so that the goals drawn per seed match a context-free env's
             self._draw_context(ids, options)
         self._observe(self._kinematics(ids), ids)
