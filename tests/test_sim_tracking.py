@@ -84,3 +84,23 @@ def test_the_tracking_experiments_are_their_base_plus_the_term(variant, base):
     assert a.sim.w_tracking == W_TRACKING and b.sim.w_tracking == 0.0
     assert b.sim.with_updates(w_tracking=W_TRACKING) == a.sim
     assert (a.ppo, a.amp, a.data, a.train) == (b.ppo, b.amp, b.data, b.train)
+
+
+def test_an_amp_run_with_the_term_trains_through_its_periodic_check(tmp_path):
+    # the check replays the clips in deepmimic mode, where the term has no place (it once refused the config)
+    from deixis.evaluation.training_check import TrainingCheck
+    from deixis.experiments import Experiment
+    from deixis.training.trainer import Trainer, reference_clips
+
+    exp = Experiment.from_dict({
+        "name": "tiny-track", "data": {"source": "demo"}, "sim": {"mode": "amp", "w_tracking": W_TRACKING},
+        "ppo": {"actor_hidden": [32], "critic_hidden": [32], "epochs": 1, "minibatch_size": 64},
+        "amp": {"hidden": [32], "batch_size": 64, "steps_per_iteration": 1, "replay_size": 1000},
+        "train": {"num_envs": 4, "steps_per_iteration": 16, "total_samples": 128, "eval_every": 1,
+                  "checkpoint_every": 2, "eval_episodes": 2}})
+    clips = reference_clips(exp.data)
+    trainer = Trainer(exp, tmp_path / "run", clips=clips, progress=False, tensorboard=False,
+                      evaluate=TrainingCheck(exp, clips))
+    trainer.train()
+    assert len(trainer.counters.evaluations) == 2
+    assert trainer.counters.evaluations[-1]["eval_imitation_reward"] > 0
