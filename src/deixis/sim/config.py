@@ -125,6 +125,12 @@ class SimConfig:
     # from context_viewpoint ("facing", "beside" or "behind"; deixis.observer.VIEWPOINTS).
     w_legibility: float = 0.0
     context_viewpoint: str = "facing"
+    # The bayes observer's eye weights (deixis.observer) that the legibility reward and the observer precision
+    # term average over; empty = the viewpoint's own weight alone (0.5 facing, a placeholder). Why: trained
+    # against 0.5 alone, context was read right at 10 deg 0.96 of the time by that observer and 0.07 by one who
+    # reads the eye line (w = 1); paid over a range, a gesture must put its arm line onto its eye line to be
+    # read by all of them (docs/design.md 8.1, D29).
+    observer_eye_weights: tuple[float, ...] = ()
     # ----- observation ----------------------------------------------------------------------------
     # Also observe the aim (deixis.sim.observations): the pointing ray's unit direction and tip -> target's,
     # in the heading frame. Why: the pointing angle is a nonlinear function of several bodies (eye, fingertip
@@ -187,6 +193,12 @@ class SimConfig:
             raise DeixisError(f"sim.context_separation_deg must be a non-empty list of angles in (0, 180) degrees, "
                               f"got {seps!r}")
         object.__setattr__(self, "context_separation_deg", tuple(float(v) for v in seps))
+        weights = self.observer_eye_weights
+        if (not isinstance(weights, (list, tuple))
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0 for v in weights)):
+            raise DeixisError(f"sim.observer_eye_weights must be a list of weights in [0, 1] (empty: the "
+                              f"viewpoint's own), got {weights!r}")
+        object.__setattr__(self, "observer_eye_weights", tuple(float(v) for v in weights))
         if self.w_tracking > 0 and self.mode != "amp":
             raise DeixisError(f"sim.w_tracking = {self.w_tracking:g} belongs to sim.mode amp; in {self.mode} mode "
                               "the imitation reward is sim.w_imitation")

@@ -340,13 +340,16 @@ class PointingVecEnv(VectorEnv):
             pose = Pose(kin.body_pos, kin.body_rot, phys.site_pos, None)
             objects = self.target[:, None] if not self.n_context else np.concatenate(
                 [self.target[:, None], self.context], axis=1)
-            reading = rw.reading_angles(pose, self.hand, objects, cfg.context_viewpoint)
+            # one reading per eye weight the observer terms average over (the viewpoint's own when none given)
+            readings = [rw.reading_angles(pose, self.hand, objects, cfg.context_viewpoint, w)
+                        for w in (cfg.observer_eye_weights or (None,))]
         if cfg.w_precision > 0:
-            precise = rw.precision_reward(reading[:, 0] if observer_precision else angle, cfg.precision_sd_deg)
+            precise = (np.mean([rw.precision_reward(r[:, 0], cfg.precision_sd_deg) for r in readings], axis=0)
+                       if observer_precision else rw.precision_reward(angle, cfg.precision_sd_deg))
             reward = reward + cfg.w_precision * paid * precise
             extra["reward_precision"] = precise
         if self.n_context:  # legibility among the target and the distractors (logged even at weight 0)
-            legible = rw.legibility_from_angles(reading, self.context_mask)
+            legible = np.mean([rw.legibility_from_angles(r, self.context_mask) for r in readings], axis=0)
             if cfg.w_legibility > 0:
                 reward = reward + cfg.w_legibility * paid * legible
             extra["reward_legibility"] = legible

@@ -71,9 +71,10 @@ def precision_reward(angle: np.ndarray, sd_deg: float) -> np.ndarray:
 
 
 def reading_angles(pose: Pose, hand_index: np.ndarray, objects: np.ndarray,
-                   view: str = DEFAULT_VIEWPOINT) -> np.ndarray:
-    """Angles (N, K, rad) between the ``bayes`` observer's reading ray, from viewpoint ``view``, and each of
-    ``objects`` (N, K, 3), for N world-frame poses pointing with hands ``hand_index`` (N,, into ``HANDS``)."""
+                   view: str = DEFAULT_VIEWPOINT, eye_weight: float | None = None) -> np.ndarray:
+    """Angles (N, K, rad) between the ``bayes`` observer's reading ray, from viewpoint ``view`` (with its own eye
+    weight unless ``eye_weight`` is given), and each of ``objects`` (N, K, 3), for N world-frame poses pointing
+    with hands ``hand_index`` (N,, into ``HANDS``)."""
     hand_index = np.asarray(hand_index, int)
     objects = np.asarray(objects, float)
     angles = np.zeros(objects.shape[:2])
@@ -81,7 +82,7 @@ def reading_angles(pose: Pose, hand_index: np.ndarray, objects: np.ndarray,
         rows = np.flatnonzero(hand_index == h)
         sub = Pose(*(None if a is None else a[rows] for a in (pose.body_pos, pose.body_rot, pose.site_pos,
                                                                 pose.site_rot)))
-        origin, direction = reading_ray(sub, HANDS[h], "bayes", view)
+        origin, direction = reading_ray(sub, HANDS[h], "bayes", view, eye_weight=eye_weight)
         angles[rows] = object_angles(origin, direction, objects[rows])
     return angles
 
