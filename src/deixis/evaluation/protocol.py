@@ -202,6 +202,7 @@ def ground_truth_result(episodes: list[EvalEpisode], horizon: str, dt: float = 1
         curve = reference_reward_curve(ep.reference, ep.hand, ep.target, dt, rule)[: ep.steps(horizon, dt, rule) + 1]
         curves.append(curve)
         per_episode.append({**curve_metrics(curve, dt), "fell": 0.0, "imitation_error_m": 0.0,
+                            "imitation_error_aligned_m": 0.0,
                             **reference_angles(ep, len(curve), dt, rule)})
     return PolicyResult(ground_truth_name(rule), curves, per_episode, _summary(per_episode))
 
@@ -218,7 +219,7 @@ def reference_angles(ep: EvalEpisode, n: int, dt: float, rule: str = "forearm") 
 
 def _summary(per_episode: list[dict[str, float]]) -> dict[str, dict[str, float]]:
     out = summarize(per_episode)
-    out.update(summarize(per_episode, ("imitation_error_m",)))
+    out.update(summarize(per_episode, ("imitation_error_m", "imitation_error_aligned_m")))
     falls = np.array([ep["fell"] for ep in per_episode])
     out["fall_rate"] = {"mean": float(falls.mean()), "sd": float(falls.std(ddof=1)) if len(falls) > 1 else 0.0,
                         "n": int(len(falls))}
@@ -343,13 +344,40 @@ def run_policy(policy: Policy, episodes: list[EvalEpisode], horizon: str = DEFAU
         live = len(curve)
         if live < 4:  # fell at once: keep the metrics defined; the fall is counted
             curve = np.pad(curve, (0, 4 - live), mode="edge")
-        ref_pos = h.fk(*ep.reference.sample(np.arange(live) * roll.dt)).body_pos[:, key]
-        error = np.linalg.norm(roll.body_pos[i, :live][:, key] - ref_pos, axis=-1).mean()
+        ref_body = h.fk(*ep.reference.sample(np.arange(live) * roll.dt)).body_pos
+        ref_pos, sim_pos = ref_body[:, key], roll.body_pos[i, :live][:, key]
+        error = np.linalg.norm(sim_pos - ref_pos, axis=-1).mean()
+        wrist = h.body(f"{ep.hand}_wrist")
+        aligned = aligned_style_distance(sim_pos, ref_pos, movement_onset(roll.body_pos[i, :live, wrist]),
+                                         movement_onset(ref_body[:, wrist]))
         curves.append(curve)
         per_episode.append({**curve_metrics(curve, roll.dt), "fell": float(roll.fell[i]),
-                            "imitation_error_m": float(error),
+                            "imitation_error_m": float(error), "imitation_error_aligned_m": aligned,
                             **best_moment_angles(roll, i, live, policy_rule(policy))})
     return PolicyResult(policy.name, curves, per_episode, _summary(per_episode))
+
+
+#: How far (m) the pointing wrist must travel from where it started for a movement to have begun.
+ONSET_TRAVEL_M = 0.03
+
+
+def movement_onset(wrist: np.ndarray, travel: float = ONSET_TRAVEL_M) -> int:
+    """The first step at which ``wrist`` (T, 3) is more than ``travel`` from where it started; T if never."""
+    moved = np.linalg.norm(wrist - wrist[0], axis=-1) > travel
+    return int(np.argmax(moved)) if moved.any() else len(wrist)
+
+
+def aligned_style_distance(sim: np.ndarray, ref: np.ndarray, sim_onset: int, ref_onset: int) -> float:
+    """The mean key-body distance (m) between ``sim`` and ``ref`` (T, B, 3), each from its own movement onset on:
+    ref's steps from ``ref_onset`` to its end against sim's as many steps from ``sim_onset`` (held at sim's last
+    step past its end). Why: the recorded clips start 0.25 s before the movement, so the plain distance charges
+    a policy that moves at once for that wait (docs/design.md D29). A reference that never moves is compared
+    unshifted."""
+    if ref_onset >= len(ref):
+        ref_onset = sim_onset = 0
+    steps = np.arange(len(ref) - ref_onset)
+    sim_rows = np.minimum(sim_onset + steps, len(sim) - 1)
+    return float(np.linalg.norm(sim[sim_rows] - ref[ref_onset + steps], axis=-1).mean())
 
 
 def best_moment_angles(roll: Rollout, i: int, live: int, rule: str) -> dict[str, float]:
@@ -365,8 +393,9 @@ def best_moment_angles(roll: Rollout, i: int, live: int, rule: str) -> dict[str,
 
 #: The metrics reported per quadrant (``results.<policy>.per_quadrant``) and over all episodes (``overall``).
 SPACE_METRICS = ("angle_deg", "angle_forearm_deg", "angle_eye_fingertip_deg", "r_max", "r_mean", "jerk_r",
-                 "style_distance_m", "fall_rate")
-_SOURCE = {"style_distance_m": "imitation_error_m", "fall_rate": "fell"}
+                 "style_distance_m", "style_distance_aligned_m", "fall_rate")
+_SOURCE = {"style_distance_m": "imitation_error_m", "style_distance_aligned_m": "imitation_error_aligned_m",
+           "fall_rate": "fell"}
 
 
 def robust_stats(values) -> dict[str, float]:

@@ -90,7 +90,8 @@ QUADRANT_COLUMNS = (("angle_deg", "median", "angle° median (own rule)"), ("angl
                     ("angle_forearm_deg", "median", "forearm° median"),
                     ("angle_eye_fingertip_deg", "median", "eye-fingertip° median"), ("r_max", "mean", "r_max"),
                     ("r_mean", "mean", "r_mean"), ("jerk_r", "mean", "jerk_r (r/s³)"),
-                    ("style_distance_m", "mean", "style distance (m)"), ("fall_rate", "mean", "fall rate"))
+                    ("style_distance_m", "mean", "style distance (m)"),
+                    ("style_distance_aligned_m", "mean", "from the onsets (m)"), ("fall_rate", "mean", "fall rate"))
 
 
 def quadrant_markdown(results: dict[str, dict], selection: str) -> str:
@@ -105,7 +106,7 @@ def quadrant_markdown(results: dict[str, dict], selection: str) -> str:
         rows = list(entry["per_quadrant"].items()) + [("all", entry["overall"])]
         for quad, stats in rows:
             n = stats.get("r_max", {}).get("n", 0)
-            cells = [(f"{stats[k][s]:.3f}" if k == "jerk_r" or k.startswith("r_") or k == "style_distance_m"
+            cells = [(f"{stats[k][s]:.3f}" if k == "jerk_r" or k.startswith("r_") or k.startswith("style_distance")
                       else f"{stats[k][s]:.2f}" if k == "fall_rate" else f"{stats[k][s]:.1f}") if k in stats else "–"
                      for k, s, _ in QUADRANT_COLUMNS]
             lines.append(f"| {quad} | {n} | " + " | ".join(cells) + " |")
@@ -113,7 +114,8 @@ def quadrant_markdown(results: dict[str, dict], selection: str) -> str:
     lines.append("Angles in degrees at each episode's best moment (the step of the smallest angle under the "
                  "policy's own pointing rule; each ground-truth row's under the rule it names, the forearm rule unless "
                  "named); style distance: the mean "
-                 "key-body distance to the recorded movement.")
+                 "key-body distance to the recorded movement; from the onsets: the same with each movement timed "
+                 "from when its pointing wrist had moved 3 cm (the recorded clips start 0.25 s before their movement begins).")
     return "\n".join(lines) + "\n"
 
 
