@@ -70,6 +70,7 @@ def test_the_context_experiment_trains_among_distractors_from_rest_over_the_fron
     assert sim.context_objects == 4 and sim.context_viewpoint == "facing"
     assert (sim.target_source, sim.rsi_probability, sim.hand) == ("space", 0.5, "side")
     assert (sim.w_imitation, sim.w_task, sim.w_legibility) == (0.5, 0.25, 0.25)
+    assert sim.w_tracking == 0.25  # DeepMimic's imitation reward on the clips' own targets (docs/design.md D29)
 
 
 def test_train_help_names_every_bundled_experiment(capsys):

@@ -142,7 +142,7 @@ def test_the_aim_experiments_are_their_precise_ones_observing_their_aim(aim, pre
     assert a.sim.with_updates(observe_aim=False) == b.sim and (a.ppo, a.amp, a.data) == (b.ppo, b.amp, b.data)
 
 
-@pytest.mark.parametrize("bundled, run", [("context", "context-timed"), ("anywhere", "anywhere-aim")])
+@pytest.mark.parametrize("bundled, run", [("context", "context-track"), ("anywhere", "anywhere-aim")])
 def test_a_bundled_experiment_is_the_run_it_came_from_but_for_its_name(bundled, run):
     a, b = load_experiment(bundled), load_experiment(run)
     assert (a.sim, a.ppo, a.amp, a.data, a.train) == (b.sim, b.ppo, b.amp, b.data, b.train)

@@ -1,4 +1,10 @@
-# context (bundled; the context-timed run, this file but for its name):
+# context (bundled; the context-track run, this file but for its name):
+# context-track: context-timed (bundled as context) plus the tracking term (sim.w_tracking 0.25): in episodes
+# that point at their clip's own target, DeepMimic's imitation reward against the clip, beside the style reward.
+# Why: context's style distance (9.3 cm, 2 cm allowed over amp-fr's 6.7) is mostly its pointing wrist, 28 cm
+# from the recorded path against amp-fr's 18, and mostly early in the raise (9.6 cm in its first third against
+# 4.6), while near the apex it is as close as amp-fr (7.9 against 7.4 cm): AMP judges frames, not the path
+# to a target (docs/design.md D29). Everything else is context-timed's:
 # context-timed: context-precise plus a task onset (sim.task_onset_s 0.5) and the aim
 # observation (sim.observe_aim). Why the onset: context raised its arm in 0.15 s, overshot and settled, with a
 # reward-curve jerk of 102.6 against the recordings' 30.6 and its style distance 3.1 cm above amp-fr's; paid
@@ -25,7 +31,7 @@
 # Distractors at 5, 10, 20 or 40 degrees from the target as seen from the eye at reset, one separation per
 # episode: small separations are where aiming the gesture well matters.
 name: context
-description: the bundled context policy (context-precise plus a task onset of 0.5 s and the aim observation)
+description: context-timed plus the tracking term on its clip's own targets (w_tracking 0.25)
 data:
   source: dataset
   selection: amp_fr
@@ -35,6 +41,7 @@ sim:
   w_imitation: 0.5
   w_task: 0.25
   w_legibility: 0.25
+  w_tracking: 0.25
   w_precision: 0.25
   precision_sd_deg: 10.0
   precision_ray: observer
