@@ -51,8 +51,12 @@ def settings(config: dict) -> str:
     reward = "style" if sim["mode"] == "amp" else "imitation"
     if sim["w_task"] > 0:
         reward += " + pointing" + ("" if sim.get("pointing_rule", "forearm") == "forearm" else " (eye-fingertip)")
+    if sim.get("w_precision", 0) > 0:
+        reward += " + precision"
     if sim.get("w_legibility", 0) > 0:
         reward += " + legibility"
+    if sim.get("w_tracking", 0) > 0:
+        reward += " + tracking"
     return f"{reward}; std {ppo['init_std']:g}, Adam {ppo['learning_rate']:g}".replace("0.0001", "1e-4").replace(
         "0.0003", "3e-4")
 
