@@ -1,4 +1,4 @@
-# context-track: context-timed (bundled as context) plus the tracking term (sim.w_tracking 0.25): in episodes
+# context-track: context-timed (bundled as context until 2026-12-20) plus the tracking term (sim.w_tracking 0.25): in episodes
 # that point at their clip's own target, DeepMimic's imitation reward against the clip, beside the style reward.
 # Why: context's style distance (9.3 cm, 2 cm allowed over amp-fr's 6.7) is mostly its pointing wrist, 28 cm
 # from the recorded path against amp-fr's 18, and mostly early in the raise (9.6 cm in its first third against
