@@ -186,19 +186,16 @@ class SimConfig:
                 raise DeixisError(f"sim.{name} must be a [low, high] pair of finite numbers with {low:g} "
                                   f"{'<' if name == 'target_distance' else '<='} low <= high <= {high:g}, got {pair!r}")
             object.__setattr__(self, name, (float(pair[0]), float(pair[1])))
-        seps = self.context_separation_deg
-        if (not isinstance(seps, (list, tuple)) or not seps
-                or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
-                       or not 0 < v < 180 for v in seps)):
+        seps = _number_list(self.context_separation_deg, lambda v: 0 < v < 180, allow_empty=False)
+        if seps is None:
             raise DeixisError(f"sim.context_separation_deg must be a non-empty list of angles in (0, 180) degrees, "
-                              f"got {seps!r}")
-        object.__setattr__(self, "context_separation_deg", tuple(float(v) for v in seps))
-        weights = self.observer_eye_weights
-        if (not isinstance(weights, (list, tuple))
-                or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0 for v in weights)):
+                              f"got {self.context_separation_deg!r}")
+        object.__setattr__(self, "context_separation_deg", seps)
+        weights = _number_list(self.observer_eye_weights, lambda v: 0.0 <= v <= 1.0, allow_empty=True)
+        if weights is None:
             raise DeixisError(f"sim.observer_eye_weights must be a list of weights in [0, 1] (empty: the "
-                              f"viewpoint's own), got {weights!r}")
-        object.__setattr__(self, "observer_eye_weights", tuple(float(v) for v in weights))
+                              f"viewpoint's own), got {self.observer_eye_weights!r}")
+        object.__setattr__(self, "observer_eye_weights", weights)
         if self.w_tracking > 0 and self.mode != "amp":
             raise DeixisError(f"sim.w_tracking = {self.w_tracking:g} belongs to sim.mode amp; in {self.mode} mode "
                               "the imitation reward is sim.w_imitation")
@@ -224,6 +221,16 @@ class SimConfig:
         if unknown:
             raise DeixisError(f"unknown key sim.{unknown[0]}; allowed: {', '.join(sorted(known))}")
         return cls(**d)
+
+
+def _number_list(value: Any, accept, allow_empty: bool) -> tuple[float, ...] | None:
+    """``value`` as a tuple of floats if it is a list of plain numbers (not booleans) that ``accept`` takes, and
+    not empty unless ``allow_empty``; otherwise None (NaN and infinities fail any bounded ``accept``)."""
+    if not isinstance(value, (list, tuple)) or not (value or allow_empty):
+        return None
+    if any(isinstance(v, bool) or not isinstance(v, (int, float)) or not accept(v) for v in value):
+        return None
+    return tuple(float(v) for v in value)
 
 
 __all__ = ["SimConfig", "MODES", "TARGET_SOURCES", "HAND_CHOICES", "CONTEXT_MODES", "MAX_CONTEXT_OBJECTS"]
