@@ -10,6 +10,8 @@ that is still at rest then. This script measures that on the recordings themselv
   onset on, held at its last frame), against the recording, plainly and from the onsets
   (``protocol.aligned_style_distance``): what a policy that reproduced the recorded movement exactly, but
   without the wait, would score. From the onsets it is 0 by construction, which checks the alignment.
+- on the 360-degree splits, the same per quadrant of Table I, and how many quadrants that exact-but-prompt
+  movement keeps within issue 14's 8 cm (``--goal-cm``): the best a policy without a clock could do there.
 
 The horizon is the default "peak" one under each split's rule (the forearm rule on the front splits, the
 eye-fingertip rule on the 360-degree ones, the rules of amp-fr and anywhere). No simulation; seconds.
@@ -34,12 +36,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--splits", default="test,val,test360,val360")
     parser.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "style_lead_in.json"))
+    parser.add_argument("--goal-cm", type=float, default=8.0, help="per-quadrant style goal (issue 14: 8 cm)")
     args = parser.parse_args()
 
     from deixis.body import KEY_BODIES, humanoid
     from deixis.default_data import default_dataset
     from deixis.evaluation.protocol import (CONTROL_HZ, aligned_style_distance, heldout_episodes,
                                             movement_onset)
+    from deixis.pointing import QUADRANTS, quadrant
 
     h = humanoid()
     key = [h.body(name) for name in KEY_BODIES]
@@ -48,8 +52,9 @@ def main() -> None:
     print(f"{'split':8s} {'n':>3s} {'onset s (median, min-max)':>27s} {'moved to start at once: plain':>31s} "
           f"{'from the onsets':>16s}")
     for split in [s.strip() for s in args.splits.split(",") if s.strip()]:
-        onsets, plain, aligned = [], [], []
+        onsets, plain, aligned, quads = [], [], [], []
         for ep in heldout_episodes(ds, split):
+            quads.append(quadrant(ep.target))
             live = ep.steps("peak", 1.0 / CONTROL_HZ, RULE.get(split, "forearm")) + 1
             frames = int(np.floor(ep.duration * CONTROL_HZ + 1e-9)) + 1
             body = h.fk(*ep.reference.sample(np.arange(frames) / CONTROL_HZ)).body_pos
@@ -66,11 +71,22 @@ def main() -> None:
                                                       "max": max(onsets)},
                        "at_once_style_distance_m": float(np.mean(plain)),
                        "at_once_style_distance_aligned_m": float(np.mean(aligned))}
+        if any(not q.startswith("front") for q in quads):
+            per_quadrant = {q: float(np.mean([d for d, qq in zip(plain, quads) if qq == q]))
+                            for q in QUADRANTS if q in quads}
+            rows[split]["at_once_style_distance_m_per_quadrant"] = per_quadrant
+            rows[split]["quadrants_within_goal"] = sum(d <= args.goal_cm / 100 for d in per_quadrant.values())
         r = rows[split]
         print(f"{split:8s} {r['n']:3d} {r['onset_s']['median']:10.2f} ({r['onset_s']['min']:.2f}-"
               f"{r['onset_s']['max']:.2f}){'':8s} {100 * r['at_once_style_distance_m']:27.1f} cm "
               f"{100 * r['at_once_style_distance_aligned_m']:13.1f} cm")
+        for q, d in r.get("at_once_style_distance_m_per_quadrant", {}).items():
+            print(f"  {q:20s} {100 * d:47.1f} cm{'  over the goal' if d > args.goal_cm / 100 else ''}")
+        if "quadrants_within_goal" in r:
+            print(f"  quadrants within {args.goal_cm:g} cm: {r['quadrants_within_goal']} of "
+                  f"{len(r['at_once_style_distance_m_per_quadrant'])}")
     out = {"benchmark": "style_lead_in", "onset_travel_m": 0.03, "horizon": "peak", "rules": RULE,
+           "goal_cm": args.goal_cm,
            "splits": rows, "machine": {"python": platform.python_version()}}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1) + "\n")
