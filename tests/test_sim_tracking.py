@@ -86,6 +86,15 @@ def test_the_tracking_experiments_are_their_base_plus_the_term(variant, base):
     assert (a.ppo, a.amp, a.data, a.train) == (b.ppo, b.amp, b.data, b.train)
 
 
+@pytest.mark.parametrize("variant, change", [("anywhere-track-exact", {"target_jitter": 0.0}),
+                                             ("anywhere-track-light", {"w_tracking": 0.1})])
+def test_the_anywhere_track_variants_are_anywhere_track_plus_one_change(variant, change):
+    a, b = load_experiment(variant), load_experiment("anywhere-track")
+    assert all(getattr(a.sim, key) != getattr(b.sim, key) for key in change)
+    assert b.sim.with_updates(**change) == a.sim
+    assert (a.ppo, a.amp, a.data, a.train) == (b.ppo, b.amp, b.data, b.train)
+
+
 def test_an_amp_run_with_the_term_trains_through_its_periodic_check(tmp_path):
     # the check replays the clips in deepmimic mode, where the term has no place (it once refused the config)
     from deixis.evaluation.training_check import TrainingCheck
