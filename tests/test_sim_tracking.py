@@ -86,12 +86,10 @@ def test_the_tracking_experiments_are_their_base_plus_the_term(variant, base):
     assert (a.ppo, a.amp, a.data, a.train) == (b.ppo, b.amp, b.data, b.train)
 
 
-@pytest.mark.parametrize("variant, change", [("anywhere-track-exact", {"target_jitter": 0.0}),
-                                             ("anywhere-track-light", {"w_tracking": 0.1})])
-def test_the_anywhere_track_variants_are_anywhere_track_plus_one_change(variant, change):
-    a, b = load_experiment(variant), load_experiment("anywhere-track")
-    assert all(getattr(a.sim, key) != getattr(b.sim, key) for key in change)
-    assert b.sim.with_updates(**change) == a.sim
+def test_anywhere_track_exact_is_anywhere_track_with_its_clip_targets_unjittered():
+    a, b = load_experiment("anywhere-track-exact"), load_experiment("anywhere-track")
+    assert a.sim.target_jitter == 0.0 and b.sim.target_jitter > 0
+    assert b.sim.with_updates(target_jitter=0.0) == a.sim
     assert (a.ppo, a.amp, a.data, a.train) == (b.ppo, b.amp, b.data, b.train)
 
 
