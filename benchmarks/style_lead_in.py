@@ -11,7 +11,8 @@ that is still at rest then. This script measures that on the recordings themselv
   (``protocol.aligned_style_distance``): what a policy that reproduced the recorded movement exactly, but
   without the wait, would score. From the onsets it is 0 by construction, which checks the alignment.
 - on the 360-degree splits, the same per quadrant of Table I, and how many quadrants that exact-but-prompt
-  movement keeps within issue 14's 8 cm (``--goal-cm``): the best a policy without a clock could do there.
+  movement keeps within issue 14's 8 cm (``--goal-cm``): what a policy without a clock would score there
+  if it moved exactly as recorded.
 
 The horizon is the default "peak" one under each split's rule (the forearm rule on the front splits, the
 eye-fingertip rule on the 360-degree ones, the rules of amp-fr and anywhere). No simulation; seconds.
@@ -42,7 +43,7 @@ def main() -> None:
     from deixis.body import KEY_BODIES, humanoid
     from deixis.default_data import default_dataset
     from deixis.evaluation.protocol import (CONTROL_HZ, aligned_style_distance, heldout_episodes,
-                                            movement_onset)
+                                            movement_onset, spans_space)
     from deixis.pointing import QUADRANTS, quadrant
 
     h = humanoid()
@@ -52,9 +53,10 @@ def main() -> None:
     print(f"{'split':8s} {'n':>3s} {'onset s (median, min-max)':>27s} {'moved to start at once: plain':>31s} "
           f"{'from the onsets':>16s}")
     for split in [s.strip() for s in args.splits.split(",") if s.strip()]:
-        onsets, plain, aligned, quads = [], [], [], []
-        for ep in heldout_episodes(ds, split):
-            quads.append(quadrant(ep.target))
+        onsets, plain, aligned = [], [], []
+        episodes = heldout_episodes(ds, split)
+        quads = [quadrant(ep.target) for ep in episodes]
+        for ep in episodes:
             live = ep.steps("peak", 1.0 / CONTROL_HZ, RULE.get(split, "forearm")) + 1
             frames = int(np.floor(ep.duration * CONTROL_HZ + 1e-9)) + 1
             body = h.fk(*ep.reference.sample(np.arange(frames) / CONTROL_HZ)).body_pos
@@ -71,7 +73,7 @@ def main() -> None:
                                                       "max": max(onsets)},
                        "at_once_style_distance_m": float(np.mean(plain)),
                        "at_once_style_distance_aligned_m": float(np.mean(aligned))}
-        if any(not q.startswith("front") for q in quads):
+        if spans_space(episodes):
             per_quadrant = {q: float(np.mean([d for d, qq in zip(plain, quads) if qq == q]))
                             for q in QUADRANTS if q in quads}
             rows[split]["at_once_style_distance_m_per_quadrant"] = per_quadrant
@@ -89,7 +91,9 @@ def main() -> None:
            "goal_cm": args.goal_cm,
            "splits": rows, "machine": {"python": platform.python_version()}}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=1) + "\n")
+    tmp = Path(args.out).with_suffix(".tmp")
+    tmp.write_text(json.dumps(out, indent=1) + "\n")
+    tmp.replace(args.out)
     print(f"wrote {args.out}")
 
 
