@@ -58,7 +58,9 @@ def main() -> None:
     def measures(reward_by_rule, wrist_paths) -> dict:
         row = {}
         for rule in RULES:
-            jerks = [curve_metrics(reward_by_rule[rule][i][: peak_steps[rule][i] + 1], dt)["jerk_r"]
+            # a curve cut short by a fall keeps its third derivative defined, as Tables III-IV do
+            jerks = [curve_metrics(np.pad(c := reward_by_rule[rule][i][: peak_steps[rule][i] + 1],
+                                          (0, max(0, 4 - len(c))), mode="edge"), dt)["jerk_r"]
                      for i in range(len(episodes))]
             row[f"jerk_r_{rule}"] = {"mean": float(np.mean(jerks)), "sd": float(np.std(jerks, ddof=1))}
         wrist = [third_derivative_norm(p, dt) for p in wrist_paths]
