@@ -43,6 +43,7 @@ def main() -> None:
     torch.set_num_threads(1)
     from deixis.body import humanoid
     from deixis.default_data import default_dataset
+    from deixis.fileio import write_text_atomic
     from deixis.evaluation.metrics import curve_metrics
     from deixis.evaluation.protocol import (CONTROL_HZ, heldout_episodes, policy_rule, reference_reward_curves,
                                             rollout_from_rest)
@@ -96,10 +97,7 @@ def main() -> None:
         print(f"{name:12s} {row['own_rule'] or '':>14s} {cells[0]:>18s} {cells[1]:>22s} {cells[2]:>16s}")
     out = {"benchmark": "front_jerk_rules", "split": args.split, "n": len(episodes), "rows": rows,
            "machine": {"python": platform.python_version()}}
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(args.out).with_suffix(".tmp")
-    tmp.write_text(json.dumps(out, indent=1) + "\n")
-    tmp.replace(args.out)
+    write_text_atomic(args.out, json.dumps(out, indent=1) + "\n")
     print(f"wrote {args.out}")
 
 

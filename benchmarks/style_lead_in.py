@@ -42,6 +42,7 @@ def main() -> None:
 
     from deixis.body import KEY_BODIES, humanoid
     from deixis.default_data import default_dataset
+    from deixis.fileio import write_text_atomic
     from deixis.evaluation.protocol import (CONTROL_HZ, aligned_style_distance, heldout_episodes,
                                             movement_onset, spans_space)
     from deixis.pointing import QUADRANTS, quadrant
@@ -90,10 +91,7 @@ def main() -> None:
     out = {"benchmark": "style_lead_in", "onset_travel_m": 0.03, "horizon": "peak", "rules": RULE,
            "goal_cm": args.goal_cm,
            "splits": rows, "machine": {"python": platform.python_version()}}
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(args.out).with_suffix(".tmp")
-    tmp.write_text(json.dumps(out, indent=1) + "\n")
-    tmp.replace(args.out)
+    write_text_atomic(args.out, json.dumps(out, indent=1) + "\n")
     print(f"wrote {args.out}")
 
 
