@@ -46,7 +46,7 @@ def main() -> None:
     from deixis.fileio import write_text_atomic
     from deixis.evaluation.metrics import curve_metrics
     from deixis.evaluation.protocol import (CONTROL_HZ, heldout_episodes, policy_rule, reference_reward_curves,
-                                            rollout_from_rest)
+                                            robust_stats, rollout_from_rest)
     from deixis.pointing import RULES, pointing_reward
     from deixis.rl.policy import load_policy
 
@@ -56,16 +56,15 @@ def main() -> None:
     peak_steps = {rule: [ep.steps("peak", dt, rule) for ep in episodes] for rule in RULES}
     full_steps = np.array([ep.steps("full", dt) for ep in episodes])
 
+    def jerk_to(curve: np.ndarray, steps: int) -> float:
+        cut = curve[: steps + 1]
+        # a curve cut short by a fall keeps its third derivative defined, as Tables III-IV do
+        return curve_metrics(np.pad(cut, (0, max(0, 4 - len(cut))), mode="edge"), dt)["jerk_r"]
+
     def measures(reward_by_rule, wrist_paths) -> dict:
-        row = {}
-        for rule in RULES:
-            # a curve cut short by a fall keeps its third derivative defined, as Tables III-IV do
-            jerks = [curve_metrics(np.pad(c := reward_by_rule[rule][i][: peak_steps[rule][i] + 1],
-                                          (0, max(0, 4 - len(c))), mode="edge"), dt)["jerk_r"]
-                     for i in range(len(episodes))]
-            row[f"jerk_r_{rule}"] = {"mean": float(np.mean(jerks)), "sd": float(np.std(jerks, ddof=1))}
-        wrist = [third_derivative_norm(p, dt) for p in wrist_paths]
-        row["wrist_jerk_m_s3"] = {"mean": float(np.mean(wrist)), "sd": float(np.std(wrist, ddof=1))}
+        row = {f"jerk_r_{rule}": robust_stats([jerk_to(c, n) for c, n in zip(reward_by_rule[rule], peak_steps[rule])])
+               for rule in RULES}
+        row["wrist_jerk_m_s3"] = robust_stats([third_derivative_norm(p, dt) for p in wrist_paths])
         return row
 
     rows = {}

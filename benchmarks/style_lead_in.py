@@ -44,8 +44,7 @@ def main() -> None:
     from deixis.default_data import default_dataset
     from deixis.fileio import write_text_atomic
     from deixis.evaluation.protocol import (CONTROL_HZ, aligned_style_distance, heldout_episodes,
-                                            movement_onset, spans_space)
-    from deixis.pointing import QUADRANTS, quadrant
+                                            movement_onset, space_summary, spans_space)
 
     h = humanoid()
     key = [h.body(name) for name in KEY_BODIES]
@@ -56,7 +55,6 @@ def main() -> None:
     for split in [s.strip() for s in args.splits.split(",") if s.strip()]:
         onsets, plain, aligned = [], [], []
         episodes = heldout_episodes(ds, split)
-        quads = [quadrant(ep.target) for ep in episodes]
         for ep in episodes:
             live = ep.steps("peak", 1.0 / CONTROL_HZ, RULE.get(split, "forearm")) + 1
             frames = int(np.floor(ep.duration * CONTROL_HZ + 1e-9)) + 1
@@ -74,9 +72,9 @@ def main() -> None:
                                                       "max": max(onsets)},
                        "at_once_style_distance_m": float(np.mean(plain)),
                        "at_once_style_distance_aligned_m": float(np.mean(aligned))}
-        if spans_space(episodes):
-            per_quadrant = {q: float(np.mean([d for d, qq in zip(plain, quads) if qq == q]))
-                            for q in QUADRANTS if q in quads}
+        if spans_space(episodes):  # grouped as `deixis evaluate` groups its per-quadrant style distance
+            by_quadrant = space_summary([{"imitation_error_m": d} for d in plain], episodes)["per_quadrant"]
+            per_quadrant = {q: stats["style_distance_m"]["mean"] for q, stats in by_quadrant.items()}
             rows[split]["at_once_style_distance_m_per_quadrant"] = per_quadrant
             rows[split]["quadrants_within_goal"] = sum(d <= args.goal_cm / 100 for d in per_quadrant.values())
         r = rows[split]
