@@ -92,10 +92,10 @@ def test_default_dataset_is_generated_once_when_two_callers_race(tmp_path, monke
     monkeypatch.delenv("DEIXIS_DATA", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     # a package without the shipped copy generates the set
-    monkeypatch.setattr("deixis.default_data.shipped_dataset_path", lambda: tmp_path / "no-shipped-copy")
+    monkeypatch.setattr("deixis.default_data.shipped_dataset_path", lambda distribution="paper": tmp_path / "no-shipped-copy")
     calls = []
 
-    def slow_generate(out, seed=0, progress=True, force=False):
+    def slow_generate(out, seed=0, progress=True, force=False, distribution="paper"):
         calls.append(out)
         time.sleep(0.3)  # the other caller arrives while this one is still writing
         ds = Dataset.create(out, synthetic=True, generator_version=deixis.synth.GENERATOR_VERSION)

@@ -203,7 +203,7 @@ def test_cached_default_dataset_is_reused_or_regenerated(monkeypatch, tmp_path, 
     monkeypatch.delenv("DEIXIS_DATA", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     # a package without the shipped copy generates the set (the shipped path: tests/test_provenance.py)
-    monkeypatch.setattr("deixis.default_data.shipped_dataset_path", lambda: tmp_path / "no-shipped-copy")
+    monkeypatch.setattr("deixis.default_data.shipped_dataset_path", lambda distribution="paper": tmp_path / "no-shipped-copy")
     cached = default_dataset_path()
     shutil.copytree(ds.root, cached)
     assert _digest(default_dataset(progress=False).root) == _digest(ds.root)  # current: opened as is

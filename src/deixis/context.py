@@ -15,20 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from deixis.body import humanoid
 from deixis.observer import DEFAULT_VIEWPOINT, viewpoint
+from deixis.pointing import rest_eye  # noqa: F401  (re-exported: scenes measure from it)
 
 SEPARATIONS_DEG = (5.0, 10.0, 20.0, 40.0)
 DEFAULT_DISTRACTORS = 4
 #: Distractor distance from the eye: the target's times 1 +- this (uniform).
 DISTANCE_JITTER = 0.10
 ARRANGEMENTS = ("even", "random")
-
-
-def rest_eye() -> np.ndarray:
-    """The pointer's eye (the cyclopean ``eye`` site) standing in the rest pose at the origin, facing +x."""
-    h = humanoid()
-    return h.fk(*h.standing_root(), h.rest_pose()).site_pos[h.site("eye")].copy()
 
 
 @dataclass(frozen=True)

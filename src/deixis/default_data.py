@@ -14,6 +14,11 @@ neither of those imports the other's way.
 
 Location: ``$DEIXIS_DATA`` when set (any dataset folder, e.g. an imported one), else
 ``~/.cache/deixis/synthetic-v<FORMAT_VERSION>-seed0`` (``$XDG_CACHE_HOME`` is honoured).
+
+The sphere distribution (``deixis.synth``: elevations all around, skewed strokes) is a second built-in
+dataset, named ``synthetic:sphere`` wherever a dataset folder is asked for (``--dataset``, a config's
+``data.dataset``), shipped and cached the same way (``synthetic-sphere-v<FORMAT_VERSION>-seed0``);
+``synthetic:paper`` names the default explicitly. ``$DEIXIS_DATA`` replaces only the default.
 """
 
 from __future__ import annotations
@@ -26,6 +31,9 @@ from typing import Iterator
 from deixis.dataset.folder import FORMAT_VERSION, INDEX_FILE, Dataset
 
 DEFAULT_SEED = 0
+#: The built-in datasets' names, and the synthetic distribution each is.
+BUILTIN_DATASETS = {"synthetic:paper": "paper", "synthetic:sphere": "sphere"}
+_FOLDER_NAMES = {"paper": "synthetic", "sphere": "synthetic-sphere"}
 
 
 def cache_dir() -> Path:
@@ -33,22 +41,23 @@ def cache_dir() -> Path:
     return Path(base).expanduser() / "deixis"
 
 
-def default_dataset_path() -> Path:
+def default_dataset_path(distribution: str = "paper") -> Path:
     env = os.environ.get("DEIXIS_DATA")
-    if env:
+    if env and distribution == "paper":
         return Path(env).expanduser()
-    return cache_dir() / f"synthetic-v{FORMAT_VERSION}-seed{DEFAULT_SEED}"
+    return cache_dir() / f"{_FOLDER_NAMES[distribution]}-v{FORMAT_VERSION}-seed{DEFAULT_SEED}"
 
 
-def default_dataset(progress: bool = True) -> Dataset:
-    """Open the default dataset, generating the synthetic set first if it is not cached yet (or was made
-    by an older generator). A ``$DEIXIS_DATA`` folder is only opened, never generated into.
+def default_dataset(progress: bool = True, distribution: str = "paper") -> Dataset:
+    """Open the built-in dataset of ``distribution`` ("paper", the default, or "sphere"), generating the
+    synthetic set first if it is not cached yet (or was made by an older generator). A ``$DEIXIS_DATA`` folder
+    is only opened, never generated into.
     """
-    path = default_dataset_path()
-    if os.environ.get("DEIXIS_DATA"):
+    path = default_dataset_path(distribution)
+    if os.environ.get("DEIXIS_DATA") and distribution == "paper":
         return Dataset.open(path)
     with _exclusive(path):  # two commands started together must not both generate into the cache
-        return _open_or_generate(path, progress)
+        return _open_or_generate(path, progress, distribution)
 
 
 @contextlib.contextmanager
@@ -67,28 +76,31 @@ def _exclusive(path: Path) -> Iterator[None]:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
 
-def shipped_dataset_path() -> Path:
-    """Where the package keeps its copy of the seed-0 synthetic dataset (it may be absent)."""
+def shipped_dataset_path(distribution: str = "paper") -> Path:
+    """Where the package keeps its copy of the seed-0 synthetic dataset of ``distribution`` (it may be absent)."""
     from importlib import resources
 
-    return Path(str(resources.files("deixis").joinpath("shipped", f"synthetic-seed{DEFAULT_SEED}")))
+    name = f"{_FOLDER_NAMES[distribution]}-seed{DEFAULT_SEED}"
+    return Path(str(resources.files("deixis").joinpath("shipped", name)))
 
 
-def _shipped() -> Dataset | None:
+def _shipped(distribution: str = "paper") -> Dataset | None:
     """The shipped dataset, if the package has one made by this generator version."""
-    from deixis.synth import GENERATOR_VERSION
+    from deixis.synth.version import DISTRIBUTION_VERSIONS
 
-    path = shipped_dataset_path()
+    path = shipped_dataset_path(distribution)
     if not (path / INDEX_FILE).is_file():
         return None
     ds = Dataset.open(path)
-    return ds if ds.info.get("generator_version") == GENERATOR_VERSION else None
+    return ds if ds.info.get("generator_version") == DISTRIBUTION_VERSIONS[distribution] else None
 
 
-def _open_or_generate(path: Path, progress: bool) -> Dataset:
-    from deixis.synth import GENERATOR_VERSION, generate_dataset
+def _open_or_generate(path: Path, progress: bool, distribution: str = "paper") -> Dataset:
+    from deixis.synth import generate_dataset
+    from deixis.synth.version import DISTRIBUTION_VERSIONS
 
-    shipped = _shipped()
+    version = DISTRIBUTION_VERSIONS[distribution]
+    shipped = _shipped(distribution)
     if (path / INDEX_FILE).is_file():
         ds = Dataset.open(path)
         if not ds.synthetic:
@@ -101,7 +113,7 @@ def _open_or_generate(path: Path, progress: bool) -> Dataset:
                 reason = f"lacks the shipped copy's selection(s) {', '.join(missing)}; replacing it with it"
             else:
                 reason = "not the shipped copy (made by another version or on this machine); replacing it with it"
-        elif ds.info.get("generator_version") == GENERATOR_VERSION:
+        elif ds.info.get("generator_version") == version:
             return ds
         else:
             reason = "made by an older generator; regenerating"
@@ -109,10 +121,10 @@ def _open_or_generate(path: Path, progress: bool) -> Dataset:
         reason = "copying the shipped copy once" if shipped is not None else "generating it once"
 
     if progress:
-        print(f"deixis: synthetic default dataset {path}: {reason}")
+        print(f"deixis: synthetic {'default' if distribution == 'paper' else distribution} dataset {path}: {reason}")
     if shipped is not None:
         return _copy_into_place(shipped.root, path)
-    return generate_dataset(path, seed=DEFAULT_SEED, progress=progress, force=path.exists())
+    return generate_dataset(path, seed=DEFAULT_SEED, progress=progress, force=path.exists(), distribution=distribution)
 
 
 def _copy_into_place(source: Path, path: Path) -> Dataset:
@@ -133,5 +145,10 @@ def _copy_into_place(source: Path, path: Path) -> Dataset:
 
 
 def open_dataset(path: str | Path | None, progress: bool = True) -> Dataset:
-    """A dataset given by a command-line option, or the default one when None."""
-    return default_dataset(progress) if path is None else Dataset.open(path)
+    """A dataset given by a command-line option (a folder or a ``BUILTIN_DATASETS`` name), or the default one
+    when None."""
+    if path is None:
+        return default_dataset(progress)
+    if str(path) in BUILTIN_DATASETS:
+        return default_dataset(progress, BUILTIN_DATASETS[str(path)])
+    return Dataset.open(path)

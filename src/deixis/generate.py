@@ -13,6 +13,12 @@ is measured again on the written motion, with the same definition, and the rest 
 the segmenter's measurement moved (it does by a frame at most); the error is what remains, at most half a frame
 plus what the segmenter's rest statistics shift.
 
+A whole gesture (``hold``, policies that observe the target's withdrawal only): the target is withdrawn ``hold``
+seconds after the apex, and the policy returns to rest; the file ends ``REST_TAIL_S`` after the pointing wrist is
+back within ``REST_RADIUS_M`` of its rest position and slower than ``REST_SPEED`` (or ``RETRACT_MAX_S`` after the withdrawal, which a note then
+says). The apex is measured on a first rollout without withdrawal; the policy is deterministic, so the second
+rollout, with the withdrawal, is the same motion up to that moment.
+
 Phases on a generated motion: the segmenter skips a movement cut by the take's first or last frame, and a
 rollout starts the movement at once and usually ends in the hold. The motion is therefore segmented with
 analysis padding only (nothing of it is written): its first frame (the rest pose) held for ``ANALYSIS_PAD_S``
@@ -32,7 +38,7 @@ import numpy as np
 from deixis.analysis.segment import SegmentationConfig, segment_clip
 from deixis.body import HANDS
 from deixis.errors import DeixisError, FormatError
-from deixis.evaluation.protocol import CONTROL_HZ, Policy, control_steps, rollout_from_rest
+from deixis.evaluation.protocol import CONTROL_HZ, Policy, control_steps, observes_withdrawal, rollout_from_rest
 from deixis.evaluation.single import default_hand
 from deixis.motion.clip import MotionClip, Movement, Target
 from deixis.pointing import pose_pointing_angle, pointing_reward
@@ -40,7 +46,14 @@ from deixis.pointing import pose_pointing_angle, pointing_reward
 #: Output formats by ``--format`` name, and the extension each is written with.
 FORMATS = {"npz": ".npz", "bvh": ".bvh", "txt": ".txt"}
 CSV_REQUIRED = ("name", "x", "y", "z")
-CSV_OPTIONAL = ("hand", "apex_at")
+CSV_OPTIONAL = ("hand", "apex_at", "hold")
+#: A whole gesture's end: the file ends this long after the wrist is back within this radius of rest (m), or
+#: at the latest this long after the withdrawal (s); a hold is at most HOLD_MAX_S.
+REST_RADIUS_M = 0.05
+REST_SPEED = 0.05  # m/s: and the wrist all but still
+REST_TAIL_S = 0.5
+RETRACT_MAX_S = 3.0
+HOLD_MAX_S = 60.0
 #: Rest held before (and after) a generated motion while it is segmented (s); analysis only, never written.
 ANALYSIS_PAD_S = 1.0
 #: Pointing rule of the angle curve stored in the npz meta (the paper's reward's rule).
@@ -64,6 +77,7 @@ class Request:
     hand: str
     apex_at: float | None = None
     line: int | None = None  # its line in a targets CSV
+    hold: float | None = None  # s held after the apex before the target is withdrawn; None = no withdrawal
 
 
 @dataclass
@@ -99,9 +113,10 @@ def check_target(target: np.ndarray) -> str | None:
     return None
 
 
-def read_targets_csv(path: str | Path, apex_at: float | None = None) -> list[Request]:
-    """The rows of a targets CSV (``name,x,y,z[,hand][,apex_at]``), every row checked before any is used; a
-    problem is a one-line FormatError naming the file and line. ``apex_at`` is the default of an empty cell."""
+def read_targets_csv(path: str | Path, apex_at: float | None = None, hold: float | None = None) -> list[Request]:
+    """The rows of a targets CSV (``name,x,y,z[,hand][,apex_at][,hold]``), every row checked before any is used; a
+    problem is a one-line FormatError naming the file and line. ``apex_at`` and ``hold`` are the defaults of
+    empty cells."""
     from deixis.dataset.importer import _number, _rows
 
     path = Path(path)
@@ -109,7 +124,7 @@ def read_targets_csv(path: str | Path, apex_at: float | None = None) -> list[Req
         raise DeixisError(f"--targets {path}: no such file")
     rows = _rows(path, CSV_REQUIRED, CSV_OPTIONAL)
     if not rows:
-        raise FormatError(path, "has no rows (columns name,x,y,z[,hand][,apex_at])")
+        raise FormatError(path, "has no rows (columns name,x,y,z[,hand][,apex_at][,hold])")
     seen: dict[str, int] = {}
     out = []
     for line, row in rows:
@@ -131,7 +146,10 @@ def read_targets_csv(path: str | Path, apex_at: float | None = None) -> list[Req
         at = _number(path, line, row, "apex_at") if row.get("apex_at") else apex_at
         if at is not None and not 0 < at <= 600:
             raise FormatError(path, f"line {line}: apex_at {at:g} s of {name!r} must be over 0 and at most 600 s")
-        out.append(Request(name, target, hand, at, line))
+        held = _number(path, line, row, "hold") if row.get("hold") else hold
+        if held is not None and not 0 <= held <= HOLD_MAX_S:
+            raise FormatError(path, f"line {line}: hold {held:g} s of {name!r} must be between 0 and {HOLD_MAX_S:g} s")
+        out.append(Request(name, target, hand, at, line, held))
     return out
 
 
@@ -226,16 +244,37 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
     from tqdm import tqdm
 
     steps = control_steps(duration)
-    roll = rollout_from_rest(policy, np.stack([r.target for r in requests]), [r.hand for r in requests],
-                             np.full(len(requests), duration), np.full(len(requests), steps))
+    targets, hands = np.stack([r.target for r in requests]), [r.hand for r in requests]
+    roll = rollout_from_rest(policy, targets, hands, np.full(len(requests), duration), np.full(len(requests), steps))
+    holding = np.array([r.hold is not None for r in requests])
+    withdrawn = np.full(len(requests), np.inf)  # s after the target's onset
+    if holding.any():
+        if not observes_withdrawal(policy):
+            raise DeixisError(f"--hold: policy {policy.name} was not trained to retract (it does not observe the "
+                              "target's withdrawal, sim.observe_withdrawal); leave out --hold or use a policy "
+                              "trained with it")
+        for i in np.flatnonzero(holding):
+            phases = measure_phases(qpos_clip(roll.qpos[i], 1.0 / roll.dt), requests[i].hand)
+            if phases is None or phases["apex"] is None:
+                raise DeixisError(f"{requests[i].name}: the policy's motion shows no apex within {duration:g} s, so "
+                                  "--hold has nothing to hold; try a longer --duration")
+            withdrawn[i] = phases["apex"] + requests[i].hold
+        durations = np.maximum(np.where(holding, withdrawn + RETRACT_MAX_S, duration), duration)
+        roll = rollout_from_rest(policy, targets, hands, durations, np.array([control_steps(d) for d in durations]),
+                                 withdraw=withdrawn)
     out = []
     for i, req in enumerate(tqdm(requests, desc="generate", unit="motion", disable=not progress)):
         where = f"{req.name}: " if req.line is not None else ""
         motion = qpos_clip(roll.qpos[i], 1.0 / roll.dt)
+        notes = ["the character fell"] if roll.fell[i] else []
+        if holding[i]:
+            motion, back = _until_rest(motion, req.hand, withdrawn[i])
+            if not back:
+                notes.append(f"the hand was not back within {REST_RADIUS_M * 100:g} cm of rest {RETRACT_MAX_S:g} s "
+                             "after the withdrawal")
         if abs(fps - motion.fps) > 1e-9:
             motion = motion.resample(fps)
         phases = measure_phases(motion, req.hand)
-        notes = ["the character fell"] if roll.fell[i] else []
         if phases is None or phases["apex"] is None:
             if req.apex_at is not None:
                 raise DeixisError(f"{where}the policy's motion toward this target shows no pointing movement with an "
@@ -255,12 +294,33 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
         meta = {"generated_by": "deixis generate", "policy": policy.name, "target": [float(v) for v in req.target],
                 "hand": req.hand, "duration_s": float(duration), "fps": float(fps), "rest_s": frames / fps,
                 "rise_time_s": None if np.isnan(rise) else float(rise), "apex_at_s": req.apex_at,
-                "apex_s": None if phases is None else phases["apex"], "fell": bool(roll.fell[i]), "notes": notes}
+                "apex_s": None if phases is None else phases["apex"], "fell": bool(roll.fell[i]), "notes": notes,
+                "hold_s": req.hold,
+                "withdrawn_s": None if not holding[i] else float(frames / fps + withdrawn[i])}
         result = Generated(req, clip, phases, rise, frames / fps, bool(roll.fell[i]), notes)
         meta["apex_error_s"] = result.apex_error_s
         result.clip = _annotated(clip, req, phases, meta)
         out.append(result)
     return out
+
+
+def _until_rest(motion: MotionClip, hand: str, withdrawn: float) -> tuple[MotionClip, bool]:
+    """``motion`` cut ``REST_TAIL_S`` after the ``hand``'s wrist is back within ``REST_RADIUS_M`` of its rest
+    position and slower than ``REST_SPEED``, after the withdrawal at ``withdrawn`` s (uncut when it never is);
+    and whether it was."""
+    from deixis.body import humanoid, wrist_positions
+
+    h = humanoid()
+    rest = wrist_positions(h.rest_pose()[None], hand)[0]
+    wrist = wrist_positions(motion.joints, hand)  # relative to a standing root, as the rest position is
+    t = np.arange(motion.n_frames) / motion.fps
+    speed = np.linalg.norm(np.gradient(wrist, 1.0 / motion.fps, axis=0), axis=-1)
+    back = np.flatnonzero((t > withdrawn) & (np.linalg.norm(wrist - rest, axis=-1) <= REST_RADIUS_M)
+                          & (speed < REST_SPEED))
+    if not len(back):
+        return motion, False
+    last = min(motion.n_frames, int(back[0] + round(REST_TAIL_S * motion.fps)) + 1)
+    return MotionClip(motion.fps, motion.root_pos[:last], motion.root_quat[:last], motion.joints[:last]), True
 
 
 def _timed(motion: MotionClip, req: Request, rise: float, fps: float) -> tuple[int, MotionClip, dict]:

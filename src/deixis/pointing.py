@@ -80,6 +80,33 @@ def eye_ray_angle(pose: Pose, hand: str, target: np.ndarray) -> np.ndarray:
     return angle_between(tip - eye, np.asarray(target) - eye)
 
 
+def rest_eye() -> np.ndarray:
+    """The pointer's eye (the cyclopean ``eye`` site) standing in the rest pose at the origin, facing +x."""
+    h = humanoid()
+    return h.fk(*h.standing_root(), h.rest_pose()).site_pos[h.site("eye")].copy()
+
+
+#: Elevation bands (degrees from the rest eye, + up) of the sphere distribution's selections: lower edge
+#: inclusive, upper exclusive; the outer bands are open.
+ELEVATION_BANDS = {"below_-40": (-90.0, -40.0), "-40_to_-10": (-40.0, -10.0), "-10_to_20": (-10.0, 20.0),
+                   "20_to_50": (20.0, 50.0), "above_50": (50.0, 90.1)}
+
+
+def elevation_deg(points: np.ndarray) -> np.ndarray:
+    """Elevation (degrees, + up) of each point (N, 3) seen from the rest pose's eye."""
+    v = np.asarray(points, float).reshape(-1, 3) - rest_eye()
+    return np.degrees(np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1])))
+
+
+def elevation_band(target: np.ndarray) -> str:
+    """Name of the elevation band (``ELEVATION_BANDS``) a target lies in."""
+    el = float(elevation_deg(target)[0])
+    for name, (lo, hi) in ELEVATION_BANDS.items():
+        if lo <= el < hi:
+            return name
+    raise ValueError(f"elevation {el} outside every band")
+
+
 def quadrant(target: np.ndarray, shoulder_height: float = SHOULDER_HEIGHT) -> str:
     """Quadrant name of a target in the character's heading frame, e.g. ``front_left_top``."""
     x, y, z = np.asarray(target, float)

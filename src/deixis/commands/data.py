@@ -14,6 +14,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     s = dsub.add_parser("synth", help="generate the synthetic pointing dataset")
     s.add_argument("--out", required=True, help="output dataset folder")
     s.add_argument("--seed", type=int, default=0, help="random seed (same seed, same bytes; default 0)")
+    s.add_argument("--distribution", choices=("paper", "sphere"), default="paper",
+                   help="paper: the paper's structure and kinematics (the default dataset); sphere: those movements "
+                        "with skewed strokes plus generated ones at -75..+75 degrees elevation all around")
     s.add_argument("--force", action="store_true", help="replace an existing dataset folder")
     s.set_defaults(func=run_synth)
 
@@ -66,7 +69,8 @@ def run_synth(args: argparse.Namespace) -> int:
     from deixis.synth import generate_dataset
 
     # Progress bars only on a terminal: in a log or a script, stderr holds just the outcome.
-    ds = generate_dataset(args.out, seed=args.seed, force=args.force, progress=sys.stderr.isatty())
+    ds = generate_dataset(args.out, seed=args.seed, force=args.force, progress=sys.stderr.isatty(),
+                          distribution=args.distribution)
     print(f"wrote {ds}")
     return 0
 

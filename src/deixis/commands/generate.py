@@ -31,6 +31,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--apex-at", type=float, default=None, metavar="T",
                    help="hold the rest pose first so that the stroke's apex lands at T seconds in the file "
                         "(with --targets: for rows without apex_at)")
+    p.add_argument("--hold", type=float, default=None, metavar="S",
+                   help="a whole gesture: hold S seconds after the apex, then the target is withdrawn and the "
+                        "character retracts; the file ends at rest (policies trained to retract only; a targets "
+                        "CSV may give a hold column)")
     p.add_argument("--fps", type=float, default=None,
                    help="frame rate of the file (default: the control rate, 30; e.g. 60 or 120)")
     p.add_argument("--force", action="store_true", help="replace existing output files")
@@ -48,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     from deixis.evaluation.protocol import CONTROL_HZ
     from deixis.evaluation.single import default_hand, parse_duration, parse_target
     from deixis.fileio import check_output_file, check_writable_folder
-    from deixis.generate import FORMATS, Request, generate, read_targets_csv, write_all
+    from deixis.generate import HOLD_MAX_S, FORMATS, Request, generate, read_targets_csv, write_all
     from deixis.rl.policy import default_policy_name, load_policy
 
     # Every input and output is checked before the policy runs, so that a bad one writes nothing.
@@ -58,6 +62,8 @@ def run(args: argparse.Namespace) -> int:
         raise DeixisError(f"--fps must be between {FPS_RANGE[0]:g} and {FPS_RANGE[1]:g} frames per second, got {fps:g}")
     if args.apex_at is not None and not 0 < args.apex_at <= 600:
         raise DeixisError(f"--apex-at must be over 0 and at most 600 s, got {args.apex_at:g}")
+    if args.hold is not None and not 0 <= args.hold <= HOLD_MAX_S:
+        raise DeixisError(f"--hold must be between 0 and {HOLD_MAX_S:g} s, got {args.hold:g}")
     out = Path(args.out)
     if args.target is not None:
         if args.format is not None:
@@ -65,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
         if out.suffix.lower() not in FORMATS.values():
             raise DeixisError(f"--out {out}: give a file name ending in {', '.join(FORMATS.values())}")
         target = parse_target(args.target)
-        requests = [Request(out.stem, target, args.hand or default_hand(target), args.apex_at)]
+        requests = [Request(out.stem, target, args.hand or default_hand(target), args.apex_at, hold=args.hold)]
         check_output_file(out, force=args.force, flag="--out")
         paths = [out]
     else:
@@ -73,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
             raise DeixisError("--hand applies to --target; give a hand column in the CSV for --targets")
         if out.exists() and not out.is_dir():
             raise DeixisError(f"--out {out} is a file; with --targets give a folder")
-        requests = read_targets_csv(args.targets, args.apex_at)
+        requests = read_targets_csv(args.targets, args.apex_at, args.hold)
         ext = FORMATS[args.format or "npz"]
         paths = [out / f"{r.name}{ext}" for r in requests]
         check_writable_folder(out, f"--out {out}")
@@ -99,6 +105,11 @@ def run(args: argparse.Namespace) -> int:
         else:
             line += (f"; apex at {result.apex_s:.3f} s (asked {req.apex_at:.3f} s, error {result.apex_error_s:+.3f} s; "
                      f"{result.rest_s:.2f} s of rest, then the policy's {result.rise_time_s:.2f} s rise)")
+        if req.hold is not None and result.clip.meta.get("withdrawn_s") is not None:
+            line += f"; withdrawn at {result.clip.meta['withdrawn_s']:.3f} s"
+        for note in result.notes:
+            if note != "the character fell" and "no pointing movement" not in note:
+                line += f"; {note}"
         if result.fell:
             line += "; the character fell"
         print(line)

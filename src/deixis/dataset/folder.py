@@ -27,7 +27,8 @@ FORMAT_NAME = "deixis-dataset"
 INDEX_FILE = "dataset.json"
 GROUND_TRUTH_FILE = "ground_truth.json"
 TAKES_DIR = "takes"
-TASKS = ("single", "selection", "point_and_place")
+#: "sphere": single-target movements at generated elevations (the synthetic sphere distribution).
+TASKS = ("single", "selection", "point_and_place", "sphere")
 _TAKE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 

@@ -13,6 +13,11 @@
   ``anywhere``: all of ``train`` (front and back targets) cut to the raising phase.
 - ``single``, ``selection``, ``point_and_place``: all movements of each task; ``right``, ``left``: single
   movements by hand.
+- Only where the dataset has ``sphere`` movements (the synthetic sphere distribution): ``test_sphere`` and
+  ``val_sphere``, 3 movements per elevation band (``deixis.pointing.ELEVATION_BANDS``) and side (front, back)
+  each, disjoint, from a seeded stream of their own (``default_rng([seed, 29])``); ``train_sphere``: the other
+  sphere movements; ``whole``: ``train`` and ``train_sphere`` as whole movements (raise, hold, retraction), the
+  references of a style prior that retracts.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from deixis.dataset.refs import MovementRef, Selection
-from deixis.pointing import quadrant
+from deixis.pointing import ELEVATION_BANDS, elevation_band, quadrant
 
 if TYPE_CHECKING:  # the folder calls this module (Dataset.make_standard_selections)
     from deixis.dataset.folder import Dataset
@@ -36,8 +41,10 @@ BACK_QUADRANTS = ("back_left_top", "back_right_top", "back_left_bottom", "back_r
 N_BACK = 12  # of each 360 split: 3 per back quadrant
 #: The selections that span the whole space (every quadrant), so evaluation reports them per quadrant.
 SPLITS_360 = ("test360", "val360")
+N_SPHERE_HELD_OUT = 3  # of each sphere split, per elevation band and side
+SPHERE_SIDES = ("front", "back")
 #: The held-out test splits: only ``deixis evaluate`` looks at them, never training or its checks.
-TEST_SPLITS = ("test", "test360")
+TEST_SPLITS = ("test", "test360", "test_sphere")
 
 
 def _interleave(groups: list[list], rng: np.random.Generator) -> list:
@@ -95,6 +102,36 @@ def standard_selections(ds: "Dataset", seed: int = 0) -> dict[str, "Selection"]:
                                 "anywhere: every training movement (front and back), raising phase")
     for task in ("single", "selection", "point_and_place"):
         sel[task] = Selection(task, list(by_task.get(task, [])), "full", f"all {task} movements")
+    if by_task.get("sphere"):
+        sel.update(_sphere_selections(ds, by_task["sphere"], train, seed))
     for hand in ("right", "left"):
         sel[hand] = Selection(hand, [r for r in single if ds.movement(r).hand == hand], "full", f"{hand}-hand single movements")
     return sel
+
+
+def _sphere_selections(ds: "Dataset", sphere: list[MovementRef], train: list[MovementRef],
+                       seed: int) -> dict[str, Selection]:
+    """test_sphere / val_sphere (3 per elevation band and side each), train_sphere and whole."""
+    rng = np.random.default_rng([seed, 29])
+    groups: dict[tuple[str, str], list[MovementRef]] = defaultdict(list)
+    for ref in sphere:
+        p = ds.movement_target(ref).position
+        groups[(elevation_band(p), "front" if p[0] >= 0 else "back")].append(ref)
+    test, val = [], []
+    for key in [(b, side) for b in ELEVATION_BANDS for side in SPHERE_SIDES]:
+        order = [groups[key][i] for i in rng.permutation(len(groups[key]))]
+        test += order[:N_SPHERE_HELD_OUT]
+        val += order[N_SPHERE_HELD_OUT:2 * N_SPHERE_HELD_OUT]
+    held_out = set(test) | set(val)
+    rest = [r for r in sphere if r not in held_out]
+    n = N_SPHERE_HELD_OUT
+    return {
+        "test_sphere": Selection("test_sphere", sorted(test), "full", f"{len(test)} held-out generated movements, {n} "
+                                 "per elevation band and side (front, back)"),
+        "val_sphere": Selection("val_sphere", sorted(val), "full", f"{len(val)} validation generated movements, {n} per "
+                                "elevation band and side, disjoint from test_sphere and training"),
+        "train_sphere": Selection("train_sphere", sorted(rest), "full", "generated sphere movements in neither "
+                                  "test_sphere nor val_sphere"),
+        "whole": Selection("whole", sorted(train + rest), "full", "train and train_sphere, whole movements (raise, "
+                           "hold, retraction): a style prior that retracts"),
+    }

@@ -266,14 +266,23 @@ def policy_env(policy: Policy, num_envs: int, nthread: int = 1):
 
 
 def reset_at_rest(env, targets: np.ndarray, hands: list[str], durations: np.ndarray,
-                  context: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+                  context: np.ndarray | None = None, withdraw: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
     """Start every env of ``env`` from the rest pose, env i pointing at targets[i] with hands[i] for durations[i] s;
-    ``context`` (N, k, 3): the distractors each env's policy observes (envs with context slots only)."""
+    ``context`` (N, k, 3): the distractors each env's policy observes (envs with context slots only);
+    ``withdraw`` (N,): when each target is withdrawn, s after the start (inf = never; policies that observe the
+    withdrawal only)."""
     options = {"init": "rest", "target": np.asarray(targets, float), "hand": np.array(hands, dtype=object),
                "duration": np.asarray(durations, float)}
     if context is not None:
         options["context"] = np.asarray(context, float)
+    if withdraw is not None:
+        options["withdraw"] = np.asarray(withdraw, float)
     return env.reset(seed=0, options=options)
+
+
+def observes_withdrawal(policy: Policy) -> bool:
+    """Whether ``policy`` sees the target's withdrawal (and so can be asked to retract)."""
+    return bool(policy.sim_config.get("observe_withdrawal", False))
 
 
 def _rule_angles(env, body_pos: np.ndarray, targets: np.ndarray, hands: list[str]) -> dict[str, np.ndarray]:
@@ -288,15 +297,17 @@ def _rule_angles(env, body_pos: np.ndarray, targets: np.ndarray, hands: list[str
 
 
 def rollout_from_rest(policy: Policy, targets: np.ndarray, hands: list[str], durations: np.ndarray,
-                      steps: np.ndarray, nthread: int = 1, context: np.ndarray | None = None) -> Rollout:
+                      steps: np.ndarray, nthread: int = 1, context: np.ndarray | None = None,
+                      withdraw: np.ndarray | None = None) -> Rollout:
     """Run ``policy`` deterministically from the rest pose, env i with targets[i], hands[i] for steps[i] steps
-    (and, for a policy with context slots, the distractors ``context[i]`` in view)."""
+    (and, for a policy with context slots, the distractors ``context[i]`` in view; for a policy that observes
+    the withdrawal, each target withdrawn ``withdraw[i]`` s after the start)."""
     n = len(targets)
     env = policy_env(policy, n, nthread)
     steps = np.asarray(steps, int)
     n_steps = int(steps.max())
     try:
-        obs, info = reset_at_rest(env, targets, hands, durations, context)
+        obs, info = reset_at_rest(env, targets, hands, durations, context, withdraw)
         rewards = np.full((n, n_steps + 1), np.nan)
         angles = np.full((n, n_steps + 1), np.nan)
         rule_angles = {rule: np.full((n, n_steps + 1), np.nan) for rule in RULES}

@@ -15,10 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from deixis.body import humanoid
-from deixis.context import rest_eye
 from deixis.evaluation.protocol import Policy, control_steps, policy_rule, rollout_from_rest, train_targets
 from deixis.evaluation.single import DEFAULT_DURATION_S, default_hand
 from deixis.fileio import atomic_path, write_text_atomic
+from deixis.pointing import elevation_deg
 
 AZIMUTH_STEP_DEG = 15.0
 HEIGHTS_M = (0.5, 1.3, 2.2)
@@ -79,19 +79,13 @@ def grid_targets(azimuth_step: float = AZIMUTH_STEP_DEG, heights=HEIGHTS_M, dist
     return out
 
 
-def elevations_deg(points: np.ndarray) -> np.ndarray:
-    """Elevation (degrees, + up) of each point (N, 3) seen from the rest pose's eye."""
-    v = np.asarray(points, float).reshape(-1, 3) - rest_eye()
-    return np.degrees(np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1])))
-
-
 def recorded_elevations(policy: Policy) -> list[float] | None:
     """[lowest, highest] elevation of the targets of the policy's reference clips (``meta["train_targets"]``),
     or None when its file lists none."""
     train = train_targets(policy)
     if len(train) == 0:
         return None
-    el = elevations_deg(train)
+    el = elevation_deg(train)
     return [round(float(el.min()), 2), round(float(el.max()), 2)]
 
 
@@ -109,7 +103,7 @@ def sweep(policy: Policy, azimuth_step: float = AZIMUTH_STEP_DEG, heights=HEIGHT
     angles = np.degrees(np.nanmin(roll.rule_angles[rule], axis=1))
     travel, turn = body_motion(roll.body_pos)
     support = recorded_elevations(policy)
-    elevation = elevations_deg(targets)
+    elevation = elevation_deg(targets)
     rows = [{"azimuth_deg": a, "height_m": h, "distance_m": d, "target": [float(v) for v in xyz], "hand": hand,
              "angle_deg": float(angle), "fell": bool(fell), "foot_travel_m": round(float(f), 4),
              "turn_deg": round(float(t), 2), "elevation_deg": round(float(el), 2),

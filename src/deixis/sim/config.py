@@ -136,6 +136,18 @@ class SimConfig:
     # in the heading frame. Why: the pointing angle is a nonlinear function of several bodies (eye, fingertip
     # or elbow, wrist) that the policy would otherwise have to compute from positions to the degree.
     observe_aim: bool = False
+    # ----- the target's withdrawal: a whole gesture (raise, hold, retraction); all off by default ---------
+    # With observe_withdrawal the observation gains one number, 1 while the target stands and 0 once it is
+    # withdrawn, and after the withdrawal the task pays for the pointing hand's return to rest instead of for
+    # pointing: rest_reward = exp(-rest_scale * |wrist - rest wrist|^2), the wrist relative to the root in the
+    # heading frame, weighted by w_task (and w_precision, so the pay's scale does not drop at the withdrawal). A
+    # fraction withdraw_fraction of training episodes withdraw their target: a clip's own target when the
+    # clip's person retracted (the end of its hold), any other withdraw_after_s (s, uniform) after the
+    # movement toward it began. Why: a gesture that never retracts is not a whole gesture (docs/design.md D31).
+    observe_withdrawal: bool = False
+    withdraw_fraction: float = 0.0
+    withdraw_after_s: tuple[float, float] = (1.5, 3.0)
+    rest_scale: float = 40.0
     # ----- AMP ------------------------------------------------------------------------------------
     amp_frames: int = 2  # consecutive control-rate frames per discriminator sample
 
@@ -154,6 +166,7 @@ class SimConfig:
         "context_clutter_half_size": positive(), "w_legibility": non_negative(),
         "w_precision": non_negative(), "w_tracking": non_negative(), "task_onset_s": Range(0.0, 10.0), "precision_sd_deg": Range(0.0, 90.0, low_open=True),
         "clip_target_fraction": fraction(), "cross_hand_fraction": fraction(),
+        "withdraw_fraction": fraction(), "rest_scale": positive(),
     }
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
         "mode": MODES, "target_source": TARGET_SOURCES, "hand": HAND_CHOICES, "pointing_variant": REWARD_VARIANTS,
@@ -163,8 +176,17 @@ class SimConfig:
         for name, allowed in self.CHOICES.items():
             check_choice(f"sim.{name}", getattr(self, name), tuple(allowed))
         check_ranges(self, self.RANGES, "sim")
-        if not isinstance(self.observe_aim, bool):
-            raise DeixisError(f"sim.observe_aim must be true or false, got {self.observe_aim!r}")
+        for flag in ("observe_aim", "observe_withdrawal"):
+            if not isinstance(getattr(self, flag), bool):
+                raise DeixisError(f"sim.{flag} must be true or false, got {getattr(self, flag)!r}")
+        after = _number_list(self.withdraw_after_s, lambda v: 0.0 <= v <= 60.0, allow_empty=False)
+        if after is None or len(after) != 2 or after[0] > after[1]:
+            raise DeixisError(f"sim.withdraw_after_s must be a [low, high] pair of seconds in [0, 60] with low <= "
+                              f"high, got {self.withdraw_after_s!r}")
+        object.__setattr__(self, "withdraw_after_s", after)
+        if self.withdraw_fraction > 0 and not self.observe_withdrawal:
+            raise DeixisError(f"sim.withdraw_fraction = {self.withdraw_fraction:g} needs sim.observe_withdrawal: "
+                              "true (a policy cannot retract on a cue it does not see)")
         for name, spec in self.RANGES.items():
             if spec.integer:
                 object.__setattr__(self, name, int(getattr(self, name)))

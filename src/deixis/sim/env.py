@@ -35,7 +35,7 @@ from deixis.sim.reference import END_EFFECTOR_INDICES, ReferenceBank
 
 INIT_CHOICES = ("rsi", "start", "rest")
 REWARD_TERMS = ("reward_pose", "reward_velocity", "reward_end_effector", "reward_com")
-RESET_OPTIONS = ("init", "clip", "target", "hand", "duration", "context")
+RESET_OPTIONS = ("init", "clip", "target", "hand", "duration", "context", "withdraw")
 
 
 class Kinematics(NamedTuple):
@@ -104,8 +104,8 @@ class PointingVecEnv(VectorEnv):
         self.physics = BatchPhysics(num_envs, cfg.timestep, cfg.substeps, cfg.nthread, cfg.pd_unclamped_damping)
         self.control_dt = cfg.control_dt
         self.n_context = cfg.context_objects
-        self.layout = observation_layout(self.with_phase, self.n_context, cfg.observe_aim)
-        dim = observation_dim(self.with_phase, self.n_context, cfg.observe_aim)
+        self.layout = observation_layout(self.with_phase, self.n_context, cfg.observe_aim, cfg.observe_withdrawal)
+        dim = observation_dim(self.with_phase, self.n_context, cfg.observe_aim, cfg.observe_withdrawal)
         self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (dim,), np.float32)
         self.single_action_space = gym.spaces.Box(-1.0, 1.0, (humanoid().joint_ranges.shape[0],), np.float32)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
@@ -116,6 +116,8 @@ class PointingVecEnv(VectorEnv):
         self._eye = h.site("eye")
         self._fingertip = np.array([h.site(f"{hand}_fingertip") for hand in HANDS])
         self._rest_qpos = h.qpos(*h.standing_root(), h.rest_pose())
+        rest = h.fk(*h.standing_root(), h.rest_pose())  # standing at the origin facing +x: world = heading frame
+        self._rest_wrist = rest.body_pos[self._wrist] - rest.body_pos[0]  # (hands, 3) relative to the root
         self._rng = np.random.default_rng()
         n = num_envs
         self.clip_id = np.full(n, -1)  # reference clip per env, -1 = none
@@ -127,6 +129,7 @@ class PointingVecEnv(VectorEnv):
         self.movement_start = np.zeros(n)
         self.own_target = np.zeros(n, dtype=bool)  # the env points at its clip's own target (sim.w_tracking pays)
         self.episode_len = np.ones(n)
+        self.withdraw_at = np.full(n, np.inf)  # elapsed time (s) at which the target is withdrawn; inf = never
         self.target = np.zeros((n, 3))  # world frame
         self.hand = np.zeros(n, dtype=int)  # index into HANDS
         # Context objects (distractors) of each env's episode, world frame, and which slots hold one.
@@ -172,7 +175,8 @@ class PointingVecEnv(VectorEnv):
             info = self.evaluate_rewards(kin)
         reward = info.pop("reward")
         reward[blown] = 0.0
-        for key in REWARD_TERMS + ("reward_imitation", "reward_pointing", "reward_legibility", "reward_precision"):
+        for key in REWARD_TERMS + ("reward_imitation", "reward_pointing", "reward_legibility", "reward_precision",
+                                    "reward_rest"):
             if key in info:
                 info[key][blown] = 0.0
         info["pointing_angle"][blown] = np.pi  # the angle of a zero pointing reward, so logs stay finite
@@ -184,7 +188,7 @@ class PointingVecEnv(VectorEnv):
         info.update({
             "fell": fell, "physics_failure": blown, "physics_failures": self.physics_failures,
             "body_pos": np.nan_to_num(phys.body_pos) if blown.any() else phys.body_pos.copy(),
-            "target": self.target.copy(),
+            "target": self.target.copy(), "target_present": self.target_present(),
             "hand": self.hand.copy(), "time": self.elapsed.copy(), **self._context_info(),
             "episode_return": self._episode_return.copy(),
             "episode_length": np.rint(self.elapsed / self.control_dt).astype(int),
@@ -233,6 +237,7 @@ class PointingVecEnv(VectorEnv):
             raise DeixisError(f"set_goal: hand must be one of {HANDS}, got {hand!r}")
         self.target[ids] = target
         self.movement_start[ids] = self.elapsed[ids]
+        self.withdraw_at[ids] = np.inf  # a new target stands until it is withdrawn
         self.own_target[ids] = False  # the clip's recorded movement no longer goes to this target
         if hand is not None:
             self.hand[ids] = HANDS.index(hand)
@@ -240,6 +245,21 @@ class PointingVecEnv(VectorEnv):
             self._draw_context(ids, {})
         self._observe(self._kinematics(ids), ids)
         return self._obs.copy()
+
+    def withdraw(self, ids: np.ndarray | None = None) -> np.ndarray:
+        """Withdraw the target of envs ``ids`` (all when None) now: a policy that observes the withdrawal
+        returns to rest. Returns the recomputed observations (all envs), for the next action."""
+        if not self.config.observe_withdrawal:
+            raise DeixisError("withdraw: this environment does not observe the target's withdrawal "
+                              "(sim.observe_withdrawal is false), so a policy could not tell")
+        ids = np.arange(self.num_envs) if ids is None else np.atleast_1d(np.asarray(ids, int))
+        self.withdraw_at[ids] = np.minimum(self.withdraw_at[ids], self.elapsed[ids])
+        self._observe(self._kinematics(ids), ids)
+        return self._obs.copy()
+
+    def target_present(self) -> np.ndarray:
+        """(N,) bool: whose target still stands (always true without ``observe_withdrawal``)."""
+        return self.elapsed < self.withdraw_at - 1e-9
 
     def action_for_pose(self, joints: np.ndarray) -> np.ndarray:
         """The action that PD-tracks joint angles ``joints`` (the inverse of the action map)."""
@@ -279,6 +299,8 @@ class PointingVecEnv(VectorEnv):
         if self.config.observe_aim:
             origin, tip = self._ray(kin, sel)
             parts.append(aim_observation(kin.heading, origin, tip, self.target[sel]))
+        if self.config.observe_withdrawal:
+            parts.append(self.target_present()[sel, None].astype(float))
         obs = np.concatenate(parts, axis=1)
         if not np.isfinite(obs).all():  # only a blown-up env; its episode ends this step
             np.nan_to_num(obs, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
@@ -314,6 +336,10 @@ class PointingVecEnv(VectorEnv):
         paid = 1.0
         if cfg.task_onset_s > 0:
             paid = (self.elapsed - self.movement_start >= cfg.task_onset_s - 1e-9).astype(float)
+        gone = None
+        if cfg.observe_withdrawal:  # once withdrawn, the task pays for the return to rest instead
+            gone = ~self.target_present()
+            paid = paid * ~gone
         terms = {key: np.zeros(n) for key in REWARD_TERMS}
         r_imit = np.zeros(n)
         has_ref = self.clip_id >= 0
@@ -353,6 +379,12 @@ class PointingVecEnv(VectorEnv):
             if cfg.w_legibility > 0:
                 reward = reward + cfg.w_legibility * paid * legible
             extra["reward_legibility"] = legible
+        if gone is not None:
+            rows = np.arange(n)
+            rel = np.einsum("nij,nj->ni", kin.heading, kin.body_pos[rows, self._wrist[self.hand]] - kin.body_pos[:, 0])
+            rest = rw.rest_reward(rel, self._rest_wrist[self.hand], cfg.rest_scale)
+            reward = reward + (cfg.w_task + cfg.w_precision) * gone * rest
+            extra["reward_rest"] = rest
         return {"reward": reward, **terms, "reward_imitation": r_imit, "reward_pointing": r_task, **extra,
                 "pointing_angle": angle, "phase": self._phase(), "has_reference": has_ref.copy()}
 
@@ -431,6 +463,7 @@ class PointingVecEnv(VectorEnv):
         self.own_target[ids] = own_target
         if self.n_context:  # after the goal, so that the goals drawn per seed match a context-free env's
             self._draw_context(ids, options)
+        self.withdraw_at[ids] = self._draw_withdrawal(ids, clip, start_time, own_target, options)
         self._observe(self._kinematics(ids), ids)
         if cfg.mode == "amp":
             self._amp_history[ids] = np.nan_to_num(self.current_amp_features(ids))[:, None, :]
@@ -481,6 +514,30 @@ class PointingVecEnv(VectorEnv):
                 clip_hand = np.where(source >= 0, ref.hand[np.maximum(source, 0)], -1)
                 hand = np.where(clip_hand >= 0, clip_hand, hand)
         return target, hand, from_clip & (clip >= 0)
+
+    def _draw_withdrawal(self, ids: np.ndarray, clip: np.ndarray, start_time: np.ndarray, own_target: np.ndarray,
+                         options: dict[str, Any]) -> np.ndarray:
+        """When (elapsed s) the targets of envs ``ids`` being reset are withdrawn: the ``withdraw`` option, else
+        for a fraction ``withdraw_fraction``: a clip's own target when its person retracted, any other
+        ``withdraw_after_s`` after its movement began; inf = never. Draws nothing when the fraction is 0, so
+        that configs without withdrawal see the random stream they always saw."""
+        cfg, n = self.config, len(ids)
+        if "withdraw" in options:
+            if not cfg.observe_withdrawal:
+                raise DeixisError("reset option withdraw given, but sim.observe_withdrawal is false")
+            at = _broadcast_rows(np.asarray(options["withdraw"], float), n)
+            if np.isnan(at).any() or (at < 0).any():
+                raise DeixisError("reset option withdraw must be seconds >= 0 (inf = never)")
+            return at
+        if cfg.withdraw_fraction <= 0:
+            return np.full(n, np.inf)
+        rng = self._rng
+        chosen = rng.random(n) < cfg.withdraw_fraction
+        after = self.movement_start[ids] + rng.uniform(*cfg.withdraw_after_s, size=n)
+        if self.reference is not None:
+            recorded = self.reference.retract_at[np.maximum(clip, 0)] - start_time
+            after = np.where(own_target & np.isfinite(recorded), np.maximum(recorded, 0.0), after)
+        return np.where(chosen, after, np.inf)
 
     def _draw_context(self, ids: np.ndarray, options: dict[str, Any]) -> None:
         """Distractors of envs ``ids`` around their (already set) targets: given by the ``context`` option, or

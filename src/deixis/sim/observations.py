@@ -7,7 +7,9 @@ Layout of one observation (``observation_layout`` gives the slices):
   context_objects`` K > 0 only): K slots of (distractor position rel. root in the heading frame, mask bit),
   4 numbers each, zeros in empty slots | aim (``SimConfig.observe_aim`` only, 6): the unit direction of the
   pointing ray (origin -> tip under the pointing rule) and the unit direction tip -> target, both in the
-  heading frame; their angle is the pointing angle that the reward scores.
+  heading frame; their angle is the pointing angle that the reward scores | withdrawal
+  (``SimConfig.observe_withdrawal`` only, 1): 1 while the target stands, 0 once it is withdrawn (the cue to
+  retract).
 """
 
 from __future__ import annotations
@@ -24,13 +26,15 @@ CONTEXT_SLOT_DIM = 4  # x, y, z in the heading frame relative to the root, then 
 AIM_DIM = 6  # the pointing ray's unit direction, then tip -> target's, in the heading frame
 
 
-def observation_dim(with_phase: bool, context_objects: int = 0, aim: bool = False) -> int:
-    return STATE_DIM + int(with_phase) + GOAL_DIM + CONTEXT_SLOT_DIM * context_objects + AIM_DIM * int(aim)
+def observation_dim(with_phase: bool, context_objects: int = 0, aim: bool = False, withdrawal: bool = False) -> int:
+    return (STATE_DIM + int(with_phase) + GOAL_DIM + CONTEXT_SLOT_DIM * context_objects + AIM_DIM * int(aim)
+            + int(withdrawal))
 
 
-def observation_layout(with_phase: bool, context_objects: int = 0, aim: bool = False) -> dict[str, slice]:
-    """Named slices of the observation vector (``context`` only when there are context objects, ``aim`` only
-    when asked for)."""
+def observation_layout(with_phase: bool, context_objects: int = 0, aim: bool = False,
+                       withdrawal: bool = False) -> dict[str, slice]:
+    """Named slices of the observation vector (``context`` only when there are context objects, ``aim`` and
+    ``target_present`` only when asked for)."""
     sizes = [("root_height", 1), ("body_pos", 3 * (N_BODIES - 1)), ("body_rot", 6 * N_BODIES),
              ("body_linvel", 3 * N_BODIES), ("body_angvel", 3 * N_BODIES)]
     if with_phase:
@@ -40,6 +44,8 @@ def observation_layout(with_phase: bool, context_objects: int = 0, aim: bool = F
         sizes.append(("context", CONTEXT_SLOT_DIM * context_objects))
     if aim:
         sizes.append(("aim", AIM_DIM))
+    if withdrawal:
+        sizes.append(("target_present", 1))
     out, start = {}, 0
     for name, size in sizes:
         out[name] = slice(start, start + size)

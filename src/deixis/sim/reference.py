@@ -61,6 +61,10 @@ class ReferenceBank:
         targets = [clip_target(c) for c in clips]
         self.has_target = np.array([t is not None for t in targets])
         self.targets = np.array([t if t is not None else np.full(3, np.nan) for t in targets])
+        # When each clip's person began to retract (clip time, s): the end of its first movement's hold; inf where
+        # the clip has no retraction (a clip cut to the raising phase ends before it)
+        self.retract_at = np.array([c.movements[0].hold_end if c.movements and c.movements[0].hold_end < c.duration
+                                    else np.inf for c in clips], dtype=float)
         # -1 where the clip has no single pointing hand
         self.hand = np.array([HANDS.index(c.hand) if c.hand in HANDS else -1 for c in clips])
 

@@ -65,6 +65,12 @@ def combined_reward(r_imitation: np.ndarray, r_task: np.ndarray, w_imitation: fl
     return w_imitation * r_imitation + w_task * r_task
 
 
+def rest_reward(wrist: np.ndarray, rest_wrist: np.ndarray, scale: float) -> np.ndarray:
+    """exp(-scale * |wrist - rest_wrist|^2): the pointing hand back at rest once the target is withdrawn
+    (positions (N, 3) relative to the root, in the heading frame)."""
+    return np.exp(-scale * np.sum((wrist - rest_wrist) ** 2, axis=-1))
+
+
 def precision_reward(angle: np.ndarray, sd_deg: float) -> np.ndarray:
     """exp(-(angle / sd)^2 / 2) of pointing angles (rad): 1 on target, steepest at ``sd_deg`` off."""
     return np.exp(-0.5 * (np.asarray(angle) / np.radians(sd_deg)) ** 2)

@@ -1,5 +1,10 @@
 """Generate the synthetic pointing dataset: targets, hands, apex poses, movements, continuous 120 Hz takes
-with speech, the ground-truth file and the standard selections. Same seed, same bytes."""
+with speech, the ground-truth file and the standard selections. Same seed, same bytes.
+
+Two distributions: ``paper`` (the default; the paper's Table I structure and Table II kinematics, unchanged
+since generator version 5) and ``sphere`` (version 6): the paper's movements with skewed strokes, plus
+single-target movements (task ``sphere``) at elevations from -75 to +75 degrees from the eye all around the
+body, which the paper's recordings lack (docs/design.md D31)."""
 
 from __future__ import annotations
 
@@ -12,9 +17,10 @@ import numpy as np
 from deixis.body import humanoid, wrist_positions
 from deixis.dataset.folder import Dataset
 from deixis.dataset.staging import check_destination, staged_folder
+from deixis.errors import DeixisError
 from deixis.motion.clip import MotionClip, Movement, SpeechEvent, Target
-from deixis.pointing import quadrant
-from deixis.synth.version import GENERATOR_VERSION
+from deixis.pointing import elevation_band, elevation_deg, quadrant
+from deixis.synth.version import DISTRIBUTION_VERSIONS
 from deixis.synth import targets as tg
 from deixis.synth.kinematics import (
     Desired,
@@ -39,6 +45,14 @@ N_PLACE_TAKES, TRIALS_PER_PLACE = 3, 4
 REST_GAP = (0.8, 1.6)  # s of rest between movements
 LEAD_IN = 1.0  # s of rest at the start and end of a take
 REACTION = (0.35, 0.9)  # s from a target's onset to the hand leaving rest
+DISTRIBUTIONS = tuple(DISTRIBUTION_VERSIONS)
+#: The sphere distribution's streams of random numbers (besides the seed's own): its targets, hands and apexes,
+#: and its stroke skews. The paper part draws what it always drew, in the same order.
+SPHERE_STREAM, SKEW_STREAM = 29, 291
+#: Where the sphere distribution's main stroke peaks in speed, as a share of it: mean, sd, and clip range. Set so
+#: that the wrist's measured time to peak (a 5% onset window on the generated takes) comes out near 0.39 +- 0.08,
+#: as in 135 real VR pointing trials (docs/design.md D31); the paths' own asymmetry adds the rest of the spread.
+PEAK_AT = (0.38, 0.05, (0.25, 0.5))
 
 
 @dataclass
@@ -106,15 +120,26 @@ def _movement(start: float, pm: PlannedMovement) -> Movement:
     return Movement(pm.hand, start, start + p.rise_time, start + p.rise_time + p.hold_time, start + p.duration, pm.target_id)
 
 
-def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, force: bool = False) -> Dataset:
-    """Write the synthetic dataset to ``out`` (atomically) and return it opened."""
+def _sphere_hand(rng: np.random.Generator, p: np.ndarray) -> str:
+    """Hand for a sphere target: its side's, the right one crossing to the front left as often as in selection."""
+    return _side_hand(rng, p)
+
+
+def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, force: bool = False,
+                     distribution: str = "paper") -> Dataset:
+    """Write the synthetic dataset of ``distribution`` ("paper" or "sphere") to ``out`` (atomically) and return
+    it opened."""
     from tqdm import tqdm
 
+    if distribution not in DISTRIBUTIONS:
+        raise DeixisError(f"unknown synthetic distribution {distribution!r}; choose one of {', '.join(DISTRIBUTIONS)}")
+    sphere = distribution == "sphere"
     check_destination(out, force)
     rng = np.random.default_rng(seed)
+    sphere_rng = np.random.default_rng([seed, SPHERE_STREAM])
     h = humanoid()
     rest = h.rest_pose()
-    solver = ApexSolver()
+    solver = ApexSolver(hip_bend=sphere)
 
     singles = tg.single_targets(rng)
     hands = tg.choose_hands(rng, [p for p, _ in singles])
@@ -138,16 +163,24 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
         else:
             for j, p in enumerate(pair):
                 jobs.append((task, f"{prefix}{k + 1:02d}{'ab'[j]}", p, _side_hand(rng, p), None))
+    if sphere:
+        for k, (p, _, _) in enumerate(tg.sphere_targets(sphere_rng)):
+            jobs.append(("sphere", f"u{k + 1:03d}", p, _sphere_hand(sphere_rng, p), None))
 
     # Progress in steps: one per apex pose, one per hand group's Table II fit and plans, one per take.
-    n_takes = -(-len(singles) // SINGLE_PER_TAKE) + N_SELECTION_TAKES + N_PLACE_TAKES
+    n_sphere = sum(j[0] == "sphere" for j in jobs)
+    n_takes = -(-len(singles) // SINGLE_PER_TAKE) + N_SELECTION_TAKES + N_PLACE_TAKES + -(-n_sphere // SINGLE_PER_TAKE)
     bar = tqdm(total=len(jobs) + 4 + n_takes, desc="synthetic dataset", unit="step", disable=not progress)
     apexes, vias, lengths, retract = [], [], [], []
     for k, (task, tid, p, hand, other) in enumerate(jobs):
-        apex = _solve_apex(solver, p, hand, rng)
+        job_rng = sphere_rng if task == "sphere" else rng
+        apex = _solve_apex(solver, p, hand, job_rng)
         while apex.eye_ray_angle > EYE_RAY_LIMIT:  # out of this arm's reach along the ray: move the target
-            p = tg.sample_target(rng, quadrant(p))
-            apex = _solve_apex(solver, p, hand, rng)
+            if task == "sphere":  # within its elevation band and side
+                p = tg.sphere_target(sphere_rng, elevation_band(p), "front" if p[0] >= 0 else "back")
+            else:
+                p = tg.sample_target(rng, quadrant(p))
+            apex = _solve_apex(solver, p, hand, job_rng)
         jobs[k] = (task, tid, p, hand, other)
         via = solve_vias(solver, hand, rest, apex.joints, n=1)[0]
         apexes.append(apex)
@@ -160,24 +193,39 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
 
     # Table II governs the single-target movements exactly; the other tasks draw from the same tables.
     desired: list[Any] = [None] * len(jobs)
-    for group in (("single",), ("selection", "point_and_place")):
+    groups = [("single",), ("selection", "point_and_place")] + ([("sphere",)] if sphere else [])
+    for group in groups:
         for hand in ("right", "left"):
             idx = [i for i, j in enumerate(jobs) if j[0] in group and j[3] == hand]
             if idx:
-                for i, d in zip(idx, desired_for(rng, hand, lengths[idx], retract[idx], fit=group == ("single",))):
+                group_rng = sphere_rng if group == ("sphere",) else rng
+                for i, d in zip(idx, desired_for(group_rng, hand, lengths[idx], retract[idx], fit=group == ("single",))):
                     desired[i] = d
             bar.update(1)
+    if sphere:
+        mean, sd, (lo, hi) = PEAK_AT
+        peaks = np.clip(np.random.default_rng([seed, SKEW_STREAM]).normal(mean, sd, len(jobs)), lo, hi)
+    else:
+        peaks = np.full(len(jobs), 0.5)
     planned = []
     for i, (task, tid, p, hand, other) in enumerate(jobs):
-        plan = plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i], rng)
+        plan = plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i], rng, peak_at=float(peaks[i]))
         planned.append(PlannedMovement(task, tid, p, hand, apexes[i], plan, desired[i], other))
 
     with staged_folder(out, force=force) as tmp:
-        ds = Dataset.create(tmp, name=f"synthetic-seed{seed}", synthetic=True, seed=seed, generator="deixis.synth",
-                            generator_version=GENERATOR_VERSION,
-                            description="SYNTHETIC pointing dataset generated by deixis.synth: the structure and "
-                                        "statistics of the paper's recordings, not real motion capture")
-        truth = _write_takes(ds, planned, rng, rest, bar)
+        if sphere:
+            extra = {"distribution": "sphere"}
+            name = f"synthetic-sphere-seed{seed}"
+            about = ("SYNTHETIC pointing dataset generated by deixis.synth (sphere distribution): the paper's "
+                     "movements with skewed strokes, plus generated movements (task 'sphere') at elevations from "
+                     "-75 to +75 degrees from the eye that the paper's recordings lack; not real motion capture")
+        else:  # the paper distribution's index stays byte for byte what version 5 wrote
+            extra, name = {}, f"synthetic-seed{seed}"
+            about = ("SYNTHETIC pointing dataset generated by deixis.synth: the structure and statistics of the "
+                     "paper's recordings, not real motion capture")
+        ds = Dataset.create(tmp, name=name, synthetic=True, seed=seed, generator="deixis.synth",
+                            generator_version=DISTRIBUTION_VERSIONS[distribution], description=about, **extra)
+        truth = _write_takes(ds, planned, rng, rest, bar, sphere_rng if sphere else None)
         ds.make_standard_selections(seed)
         ds.save()
         ds.write_ground_truth(truth)
@@ -186,8 +234,9 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
 
 
 def _write_takes(ds: Dataset, planned: list[PlannedMovement], rng: np.random.Generator, rest: np.ndarray,
-                 bar: Any) -> dict[str, Any]:
-    """Place the movements in continuous takes with rest, targets and speech; write them; return the truth."""
+                 bar: Any, sphere_rng: np.random.Generator | None) -> dict[str, Any]:
+    """Place the movements in continuous takes with rest, targets and speech; write them; return the truth.
+    The sphere movements' takes come last and draw from ``sphere_rng`` (None for the paper distribution)."""
     truth_moves = []
     single = [pm for pm in planned if pm.task == "single"]
     order = rng.permutation(len(single))
@@ -201,13 +250,20 @@ def _write_takes(ds: Dataset, planned: list[PlannedMovement], rng: np.random.Gen
     for k in range(N_PLACE_TAKES):
         trials = place[2 * k * TRIALS_PER_PLACE:2 * (k + 1) * TRIALS_PER_PLACE]
         takes.append((f"place_{k + 1:02d}", "point_and_place", [trials[j:j + 2] for j in range(0, len(trials), 2)]))
+    sph = [pm for pm in planned if pm.task == "sphere"]
+    if sph and sphere_rng is not None:
+        order = sphere_rng.permutation(len(sph))
+        for k in range(0, len(order), SINGLE_PER_TAKE):
+            takes.append((f"sphere_{k // SINGLE_PER_TAKE + 1:02d}", "sphere",
+                          [[sph[i]] for i in order[k:k + SINGLE_PER_TAKE]]))
 
     for name, task, trials in takes:
+        rng_take = sphere_rng if task == "sphere" else rng
         t = LEAD_IN
         events, movements, targets, speech = [], [], [], []
         for trial in trials:
             onset = t
-            t += rng.uniform(*REACTION)
+            t += rng_take.uniform(*REACTION)
             anchors = {}
             for j, pm in enumerate(trial):
                 t = round(t * FPS) / FPS  # movements start on a frame
@@ -215,18 +271,18 @@ def _write_takes(ds: Dataset, planned: list[PlannedMovement], rng: np.random.Gen
                 mv = _movement(t, pm)
                 movements.append(mv)
                 anchors[j] = mv.rise_end
-                t = mv.end + (rng.uniform(0.2, 0.4) if j + 1 < len(trial) else rng.uniform(*REST_GAP))
+                t = mv.end + (rng_take.uniform(0.2, 0.4) if j + 1 < len(trial) else rng_take.uniform(*REST_GAP))
             if task == "selection":
                 other_id = trial[0].target_id[:-1] + ("b" if trial[0].target_id.endswith("a") else "a")
                 pair = sorted([(trial[0].target_id, trial[0].target), (other_id, trial[0].other)])
                 targets += [Target(tid, p, round(onset, 4)) for tid, p in pair]
-                speech += _speech(["I", "want", "that", "one"], {2: anchors[0]}, rng)
+                speech += _speech(["I", "want", "that", "one"], {2: anchors[0]}, rng_take)
             elif task == "point_and_place":
                 targets += [Target(pm.target_id, pm.target, round(onset, 4)) for pm in trial]
-                speech += _speech(["put", "this", "one", "there"], {1: anchors[0], 3: anchors[1]}, rng)
+                speech += _speech(["put", "this", "one", "there"], {1: anchors[0], 3: anchors[1]}, rng_take)
             else:
                 targets.append(Target(trial[0].target_id, trial[0].target, round(onset, 4)))
-                speech += _speech(["I", "want", "that", "one"], {2: anchors[0]}, rng)
+                speech += _speech(["I", "want", "that", "one"], {2: anchors[0]}, rng_take)
         total = t - REST_GAP[0] + LEAD_IN
         root_pos, root_quat, joints = _assemble(events, total, rest)
         clip = MotionClip(FPS, root_pos, root_quat, joints, targets, movements, speech,
@@ -248,6 +304,9 @@ def _write_takes(ds: Dataset, planned: list[PlannedMovement], rng: np.random.Gen
                 "hover_time": pm.plan.hover_time, "main_bell": pm.plan.main_bell, "bump": pm.plan.path.bump,
                 "elbow": pm.apex.elbow, "aim_noise": pm.apex.aim_noise, "eye_ray_angle": pm.apex.eye_ray_angle,
                 "forearm_angle": pm.apex.forearm_angle, "apex_joints": [round(float(v), 6) for v in pm.apex.joints],
+                # the sphere distribution's own fields (the paper distribution's file stays as version 5 wrote it)
+                **({"elevation_deg": round(float(elevation_deg(pm.target)[0]), 3), "band": elevation_band(pm.target),
+                    "peak_at": round(pm.plan.peak_at, 4)} if sphere_rng is not None else {}),
             })
         bar.update(1)
     return {"format_version": 1, "synthetic": True, "fps": FPS, "movements": truth_moves,

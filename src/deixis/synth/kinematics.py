@@ -1,7 +1,9 @@
 """One synthetic pointing movement in joint space: rise, hold with sway, retraction; and the hand-speed
 measures the generator is calibrated against (Table II).
 
-The rise is a minimum-jerk stroke from the rest pose toward the apex pose (Flash & Hogan 1985). A fast
+The rise is a minimum-jerk stroke from the rest pose toward the apex pose (Flash & Hogan 1985), or, for the
+sphere distribution, a skewed stroke whose speed peaks before mid-rise (``peak_at`` < 0.5: a longer
+deceleration into the target, as in aimed movements; docs/design.md D31). A fast
 stroke may carry a short cruise at peak speed; an "uncertain" one stops just short of the apex and hovers
 there before a small corrective sub-movement onto it. A bump in the elbow (or outward in the shoulder) bends
 the hand's path, which sets its length. The hold sways a little; the retraction is another minimum-jerk
@@ -31,18 +33,56 @@ def min_jerk(x: np.ndarray) -> np.ndarray:
     return x**3 * (10.0 - 15.0 * x + 6.0 * x * x)
 
 
-def stroke_profile(tau: np.ndarray, bell: float = 1.0) -> np.ndarray:
-    """Progress s(tau) in [0, 1] over tau in [0, 1]: minimum-jerk acceleration and deceleration halves
-    (together ``bell`` of the time) around a cruise at peak speed; ``bell`` = 1 is pure minimum jerk."""
+def _beta_exponents(peak_at: float) -> tuple[float, float]:
+    """Exponents (a, b) of the speed profile tau^a (1 - tau)^b that peaks at ``peak_at``; the smaller is 2, so that
+    speed and acceleration start and end at zero (a = b = 2 is minimum jerk)."""
+    if peak_at <= 0.5:
+        return 2.0, 2.0 * (1.0 - peak_at) / peak_at
+    return 2.0 * peak_at / (1.0 - peak_at), 2.0
+
+
+def skewed_stroke(x: np.ndarray, peak_at: float) -> np.ndarray:
+    """Progress in [0, 1] of a stroke whose speed tau^a (1 - tau)^b peaks at ``peak_at`` of its duration (the
+    regularised incomplete beta function); ``peak_at`` = 0.5 is exactly ``min_jerk``."""
+    if peak_at == 0.5:
+        return min_jerk(x)
+    from scipy.special import betainc
+
+    a, b = _beta_exponents(peak_at)
+    return betainc(a + 1.0, b + 1.0, np.clip(x, 0.0, 1.0))
+
+
+def skewed_peak(peak_at: float) -> float:
+    """Peak / mean speed of ``skewed_stroke`` (1.875 for minimum jerk)."""
+    if peak_at == 0.5:
+        return MIN_JERK_PEAK
+    from scipy.special import beta
+
+    a, b = _beta_exponents(peak_at)
+    return float(peak_at**a * (1.0 - peak_at) ** b / beta(a + 1.0, b + 1.0))
+
+
+def stroke_profile(tau: np.ndarray, bell: float = 1.0, peak_at: float = 0.5) -> np.ndarray:
+    """Progress s(tau) in [0, 1] over tau in [0, 1]: the stroke's acceleration and deceleration parts (together
+    ``bell`` of the time, split at ``peak_at``) around a cruise at peak speed; ``bell`` = 1 is no cruise, and
+    ``peak_at`` = 0.5 with ``bell`` = 1 is pure minimum jerk."""
     tau = np.clip(np.asarray(tau, float), 0.0, 1.0)
     if bell >= 1.0:
-        return min_jerk(tau)
-    half = bell / 2.0
-    cruise = 1.0 - bell
-    total = bell / 2.0 + MIN_JERK_PEAK * cruise + bell / 2.0
-    up = bell * min_jerk(np.minimum(tau, half) / bell)
-    mid = MIN_JERK_PEAK * np.clip(tau - half, 0.0, cruise)
-    down = bell * (min_jerk(0.5 + np.clip(tau - half - cruise, 0.0, half) / bell) - 0.5)
+        return skewed_stroke(tau, peak_at)
+    if peak_at == 0.5:  # the published dataset's formula, kept to the bit
+        half = bell / 2.0
+        cruise = 1.0 - bell
+        total = bell / 2.0 + MIN_JERK_PEAK * cruise + bell / 2.0
+        up = bell * min_jerk(np.minimum(tau, half) / bell)
+        mid = MIN_JERK_PEAK * np.clip(tau - half, 0.0, cruise)
+        down = bell * (min_jerk(0.5 + np.clip(tau - half - cruise, 0.0, half) / bell) - 0.5)
+        return (up + mid + down) / total
+    rise, cruise = bell * peak_at, 1.0 - bell
+    at_peak = skewed_stroke(np.array(peak_at), peak_at)
+    total = bell + skewed_peak(peak_at) * cruise
+    up = bell * skewed_stroke(np.minimum(tau, rise) / bell, peak_at)
+    mid = skewed_peak(peak_at) * np.clip(tau - rise, 0.0, cruise)
+    down = bell * (skewed_stroke(peak_at + np.clip(tau - rise - cruise, 0.0, bell - rise) / bell, peak_at) - at_peak)
     return (up + mid + down) / total
 
 
@@ -101,10 +141,10 @@ class PathSpeed:
         self.gain = np.linalg.norm(np.gradient(p, self.s, axis=0), axis=-1)
         self.length = float(np.linalg.norm(np.diff(p, axis=0), axis=-1).sum())
 
-    def unit_peak(self, bell: float = 1.0, n: int = 241) -> float:
+    def unit_peak(self, bell: float = 1.0, n: int = 241, peak_at: float = 0.5) -> float:
         """Peak hand speed (m/s) of a stroke lasting 1 s with the given profile."""
         tau = np.linspace(0.0, 1.0, n)
-        s = stroke_profile(tau, bell)
+        s = stroke_profile(tau, bell, peak_at)
         return float((np.interp(s, self.s, self.gain) * np.gradient(s, tau)).max())
 
 
@@ -125,6 +165,7 @@ class MovementPlan:
     hold_time: float
     retract_time: float
     sway: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # rows: joint, amplitude, frequency, phase
+    peak_at: float = 0.5  # where the main stroke's speed peaks, as a share of its duration
 
     @property
     def rise_time(self) -> float:
@@ -143,7 +184,7 @@ class MovementPlan:
         h_end = r2 + self.hold_time
         end = self.duration
         m = (t >= 0) & (t < r1)
-        out[m] = self.path.main(stroke_profile(t[m] / r1, self.main_bell))
+        out[m] = self.path.main(stroke_profile(t[m] / r1, self.main_bell, self.peak_at))
         if self.hover_time > 0:
             m = (t >= r1) & (t < r2)
             out[m] = self.path.hover(min_jerk((t[m] - r1) / self.hover_time))
@@ -193,16 +234,17 @@ class Desired:
 
 
 def plan_movement(rest: np.ndarray, apex: np.ndarray, via: np.ndarray | None, hand: str, want: Desired,
-                  rng: np.random.Generator) -> MovementPlan:
+                  rng: np.random.Generator, peak_at: float = 0.5) -> MovementPlan:
     """A movement whose measured hand statistics come as close to ``want`` as the geometry allows.
 
     Rise time is met exactly; the path's bump sets its length to mean_speed x rise_time (within the bump's
-    range); the stroke's cruise share or a hover sets the peak; the hold fills the duration.
+    range); the stroke's cruise share or a hover sets the peak; the hold fills the duration. ``peak_at`` skews
+    the main stroke (0.5: symmetric).
     """
     h = humanoid()
     ratio_wanted = want.peak_speed / want.mean_speed
     plain = PathSpeed(RisePath(rest, apex, hand, via).main, hand)
-    c0 = plain.unit_peak() / plain.length
+    c0 = plain.unit_peak(peak_at=peak_at) / plain.length
     hover = ratio_wanted > c0 * 1.03
     offset = None
     if hover:
@@ -227,7 +269,7 @@ def plan_movement(rest: np.ndarray, apex: np.ndarray, via: np.ndarray | None, ha
     if hover:
         # The main stroke meets the peak; the sub-movement takes the rest (at most MAX_HOVER_TIME), and
         # must stay slow (at most half the peak) to read as a correction, not a second stroke.
-        main_time = max(speed.unit_peak() / want.peak_speed, rise - MAX_HOVER_TIME)
+        main_time = max(speed.unit_peak(peak_at=peak_at) / want.peak_speed, rise - MAX_HOVER_TIME)
         hover_time = rise - main_time
         slowest = max(MIN_HOVER_TIME, 2.0 * PathSpeed(path.hover, hand).unit_peak() / want.peak_speed)
         if hover_time < slowest:  # too little time left to hover: one plain stroke instead
@@ -237,13 +279,13 @@ def plan_movement(rest: np.ndarray, apex: np.ndarray, via: np.ndarray | None, ha
             main_time, hover_time = rise, 0.0
     if not hover:
         # The cruise lowers the peak of a stroke of fixed duration: find the bell share that meets it.
-        bell = _solve_monotone(lambda b: speed.unit_peak(b) / rise, want.peak_speed, CRUISE_MIN, 1.0,
+        bell = _solve_monotone(lambda b: speed.unit_peak(b, peak_at=peak_at) / rise, want.peak_speed, CRUISE_MIN, 1.0,
                                decreasing=False)
-    peak = speed.unit_peak(bell) / main_time
+    peak = speed.unit_peak(bell, peak_at=peak_at) / main_time
     retract_time = retract_unit_peak(rest, apex, hand) / max(peak, want.peak_speed) * rng.uniform(1.0, 1.1)
     hold = max(MIN_HOLD, want.duration - rise - retract_time)
     sway = _sway_terms(rng, hand)
-    return MovementPlan(hand, path, main_time, bell, hover_time, hold, retract_time, sway)
+    return MovementPlan(hand, path, main_time, bell, hover_time, hold, retract_time, sway, peak_at)
 
 
 def retract_unit_peak(rest: np.ndarray, apex: np.ndarray, hand: str) -> float:

@@ -23,6 +23,12 @@ CHEST_TURN_SHARE = 0.4
 POSTURE_COST = 0.02
 #: How far (rad) the apex pose may lean the chest backwards.
 CHEST_MAX_LEAN_BACK = np.radians(5.0)
+#: The sphere distribution's bend toward low targets (the floor near the feet): people bend forward rather than
+#: step or crouch. The humanoid has no lumbar joint, so the bend is the chest's forward flexion, this many rad
+#: per rad of elevation below HIP_BEND_FROM, at most HIP_BEND_MAX (docs/design.md D31).
+HIP_BEND_FROM = np.radians(-35.0)
+HIP_BEND_GAIN = 0.7
+HIP_BEND_MAX = np.radians(30.0)
 IK_ITERATIONS = 40
 IK_DAMPING = 1e-3
 
@@ -49,8 +55,9 @@ def _rotate_towards_random(u: np.ndarray, angle: float, rng: np.random.Generator
 class ApexSolver:
     """Solves apex poses for one humanoid; holds a mink configuration (not thread-safe)."""
 
-    def __init__(self) -> None:
+    def __init__(self, hip_bend: bool = False) -> None:
         self.h = humanoid()
+        self.hip_bend = hip_bend  # bend forward toward low targets (the sphere distribution)
         # A private model whose chest may bend forward but not lean back more than a little: leaning back to
         # reach moves the centre of mass behind the heels, and a simulated character tracking it tips over.
         m = mujoco.MjModel.from_xml_string(asset_xml())
@@ -91,6 +98,10 @@ class ApexSolver:
         pitch = np.arctan2(eye_height - target[2], np.hypot(target[0], target[1]))
         lo, hi = h.joint_ranges[h.joint("neck_y")]
         q[h.joint("neck_y")] = np.clip(0.6 * pitch, lo, hi)  # positive pitch tips the head forward (look down)
+        if self.hip_bend:
+            bend = np.clip(HIP_BEND_GAIN * (HIP_BEND_FROM + pitch), 0.0, HIP_BEND_MAX)  # pitch = -elevation
+            lo, hi = h.joint_ranges[h.joint("chest_y")]
+            q[h.joint("chest_y")] = np.clip(bend, lo, hi)  # positive chest_y bends forward
         q[h.joint(f"{hand}_elbow")] = elbow
         return q
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from deixis.body import SHOULDER_HEIGHT
-from deixis.pointing import quadrant
+from deixis.pointing import ELEVATION_BANDS, elevation_band, quadrant, rest_eye
 
 #: Table I: single-target counts per quadrant (top/bottom x front/back x left/right).
 QUADRANT_COUNTS = {
@@ -72,3 +72,37 @@ def choose_hands(rng: np.random.Generator, positions: list[np.ndarray]) -> list[
     weight = np.exp(-az / CROSSOVER_AZIMUTH_SCALE) * np.where(top, CROSSOVER_TOP_WEIGHT, 1.0)
     cross = set(rng.choice(front_left, size=n_cross, replace=False, p=weight / weight.sum()).tolist())
     return ["right" if (i in cross or p[1] < 0) else "left" for i, p in enumerate(positions)]
+
+
+#: The sphere distribution: movements per (elevation band, side) where side is front or back.
+SPHERE_PER_GROUP = 14
+SPHERE_ELEVATION = (-75.0, 75.0)  # degrees from the rest eye
+SPHERE_FRONT_AZIMUTH = (0.0, 90.0)  # |azimuth|, degrees
+SPHERE_BACK_AZIMUTH = (90.0, 150.0)  # |azimuth|: the feet stay planted, as for the paper's back targets
+SPHERE_RANGE = (0.8, 4.0)  # m from the eye along the ray
+FLOOR_CLEARANCE = 0.03  # m: a ray that meets the floor sooner puts its target on the floor
+
+
+def sphere_target(rng: np.random.Generator, band: str, side: str) -> np.ndarray:
+    """A target whose elevation from the rest eye lies in ``band`` (clipped to ``SPHERE_ELEVATION``), on the
+    ``side`` ("front"/"back"); a ray that reaches the floor first ends on the floor (the floor at one's feet)."""
+    lo, hi = ELEVATION_BANDS[band]
+    lo, hi = max(lo, SPHERE_ELEVATION[0]), min(hi, SPHERE_ELEVATION[1])
+    az_lo, az_hi = SPHERE_FRONT_AZIMUTH if side == "front" else SPHERE_BACK_AZIMUTH
+    eye = rest_eye()
+    while True:
+        el = np.radians(rng.uniform(lo, hi))
+        az = np.radians(rng.uniform(az_lo, az_hi)) * rng.choice([-1.0, 1.0])
+        d = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        r = rng.uniform(*SPHERE_RANGE)
+        if eye[2] + r * d[2] < FLOOR_CLEARANCE:
+            r = (eye[2] - FLOOR_CLEARANCE) / -d[2]
+        p = eye + r * d
+        if elevation_band(p) == band and ((p[0] >= 0) == (side == "front")):  # azimuth 90 exactly is front
+            return p
+
+
+def sphere_targets(rng: np.random.Generator) -> list[tuple[np.ndarray, str, str]]:
+    """(position, band, side) of the sphere movements: ``SPHERE_PER_GROUP`` per elevation band and side."""
+    return [(sphere_target(rng, band, side), band, side) for band in ELEVATION_BANDS for side in ("front", "back")
+            for _ in range(SPHERE_PER_GROUP)]
