@@ -31,6 +31,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--referential-targets", type=int, default=None, metavar="N",
                    help=f"targets for --referential: the held-out ones, then front-region targets up to N "
                         f"(default: {DEFAULT_TARGETS})")
+    p.add_argument("--group-targets", type=int, default=None, metavar="N",
+                   help="also measure precision per region on N seeded GENERATED targets per region (quadrants; "
+                        "elevation bands and sides for a sphere split), with the apex posture: groups.json, groups.md")
     p.add_argument("--viewpoint", choices=tuple(VIEWPOINTS), default=None,
                    help=f"the observers' viewpoint for --referential (default: {DEFAULT_VIEWPOINT})")
     p.set_defaults(func=run)
@@ -41,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
 
     from deixis.default_data import open_dataset
     from deixis.errors import DeixisError
+    from deixis.evaluation.groups import MAX_PER_GROUP
     from deixis.evaluation.referential import DEFAULT_TARGETS, evaluate_referential
     from deixis.evaluation.runner import evaluate, row_names
     from deixis.fileio import check_writable_folder, write_text_atomic
@@ -52,6 +56,8 @@ def run(args: argparse.Namespace) -> int:
     n_targets = DEFAULT_TARGETS if args.referential_targets is None else args.referential_targets
     if args.referential and n_targets < 1:
         raise DeixisError(f"--referential-targets must be at least 1, got {n_targets}")
+    if args.group_targets is not None and not 1 <= args.group_targets <= MAX_PER_GROUP:
+        raise DeixisError(f"--group-targets must be between 1 and {MAX_PER_GROUP} per region, got {args.group_targets}")
     check_writable_folder(Path(args.out), f"--out {args.out}")  # before the (long) evaluation
     policies = [load_policy(p) for p in args.policies]
     ds = open_dataset(args.dataset)
@@ -64,9 +70,32 @@ def run(args: argparse.Namespace) -> int:
         write_text_atomic(markdown, markdown.read_text() + "\nTable V (referential accuracy among distractors): "
                           "see [referential.md](referential.md), figure referential.png.\n")
         result.paths.update(paths)
+    if args.group_targets is not None:
+        result.paths.update(_write_groups(policies, result.episodes, args.selection, args.group_targets,
+                                          Path(args.out), ds.synthetic))
     print(result.paths["markdown"].read_text())
+    if "groups_md" in result.paths:
+        print(result.paths["groups_md"].read_text())
     if args.referential:
         print(result.paths["referential_md"].read_text())
     for kind, path in result.paths.items():
         print(f"{kind:>9}: {path}")
     return 0
+
+
+def _write_groups(policies, episodes, selection: str, per_group: int, out, synthetic: bool) -> dict:
+    """Per-region precision on generated targets (``deixis.evaluation.groups``): groups.json and groups.md."""
+    import json
+
+    from deixis.evaluation.groups import grouping_for, groups_markdown, precision_by_group
+    from deixis.fileio import write_text_atomic
+
+    grouping = grouping_for(selection)
+    print(f"precision per {grouping}: {per_group} generated targets per region, {len(policies)} policies")
+    results = [precision_by_group(p, grouping, per_group, references=episodes) for p in policies]
+    data = {"format": "deixis-groups", "format_version": 1, "split_of_references": selection,
+            "results": {r.policy: r.to_dict() for r in results}}
+    paths = {"groups": out / "groups.json", "groups_md": out / "groups.md"}
+    write_text_atomic(paths["groups"], json.dumps(data, indent=1) + "\n")
+    write_text_atomic(paths["groups_md"], groups_markdown(results, synthetic))
+    return paths
