@@ -64,6 +64,8 @@ def test_sweep_writes_the_documented_layout_on_a_tiny_grid(tmp_path, capsys):
                     and r["distance_m"] == 2)
     assert straight["elevation_deg"] == pytest.approx(np.degrees(np.arctan2(0.7, 2.0 - 0.09)), abs=0.01)
     assert all(r["within_recorded_elevations"] == (r["height_m"] == 1.3) for r in data["targets"])
+    assert data["fraction_within"]["fraction_all_azimuths"] == pytest.approx(
+        np.mean([r["angle_deg"] <= 5.0 for r in data["targets"]]))
     split = data["fraction_within"]["by_recorded_elevations"]
     assert split["inside"]["n"] == split["outside"]["n"] == 6
     assert split["inside"]["fraction"] == pytest.approx(

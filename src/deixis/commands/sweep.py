@@ -59,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
     grid = {"azimuth_step_deg": args.azimuth_step, "heights_m": heights, "distances_m": distances}
     paths = write_sweep(result, out, grid)
     print(f"{result.policy}: {result.within:.1%} of the grid targets with |azimuth| <= {WITHIN_AZIMUTH_DEG:g}° "
-          f"within {WITHIN_DEG:g}° ({len(result.targets)} targets, {sum(r['fell'] for r in result.targets)} fell)")
+          f"within {WITHIN_DEG:g}° ({len(result.targets)} targets, {sum(r['fell'] for r in result.targets)} fell); "
+          f"all azimuths: {result.within_all:.1%}")
     split = result.within_by_support()
     if split is not None:
         lo, hi = result.recorded_elevations_deg

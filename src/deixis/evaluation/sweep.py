@@ -42,6 +42,11 @@ class Sweep:
     within: float  # fraction of targets with |azimuth| <= WITHIN_AZIMUTH_DEG and angle <= WITHIN_DEG
     recorded_elevations_deg: list[float] | None = None  # [lowest, highest] of the reference clips' targets
 
+    @property
+    def within_all(self) -> float:
+        """Fraction of all the grid's targets (every azimuth, behind included) within WITHIN_DEG."""
+        return float(np.mean([r["angle_deg"] <= WITHIN_DEG for r in self.targets]))
+
     def within_by_support(self) -> dict | None:
         """The headline fraction split by whether the target's elevation lies within the recorded ones."""
         if self.recorded_elevations_deg is None:
@@ -57,7 +62,7 @@ class Sweep:
         return {"policy": self.policy, "pointing_rule": self.rule, "duration_s": DEFAULT_DURATION_S, "grid": grid,
                 f"fraction_within_{WITHIN_DEG:g}_deg": self.within,
                 "fraction_within": {"angle_deg": WITHIN_DEG, "azimuth_within_deg": WITHIN_AZIMUTH_DEG,
-                                    "fraction": self.within,
+                                    "fraction": self.within, "fraction_all_azimuths": self.within_all,
                                     "by_recorded_elevations": self.within_by_support()},
                 "recorded_elevations_deg": self.recorded_elevations_deg,
                 "elevation_note": "elevation_deg: from the rest pose's eye, + up; recorded_elevations_deg: the "
