@@ -1,8 +1,8 @@
 # anywhere-whole: the candidate default of round three (issues "Move like a person" and "Up and down"):
 # anywhere plus the sphere dataset's whole movements as the style prior, the withdrawal cue and rest reward, and
-# the task paid from 1 s (docs/design.md D31). Not bundled: it has not been trained yet.
+# the task paid from 0.8 s (the recordings rise in 0.74 s) (docs/design.md D31). Not bundled: it has not been trained yet.
 name: anywhere-whole
-description: anywhere on the sphere dataset, whole gestures (raise, hold, retraction on the target's withdrawal), task paid from 1 s
+description: anywhere on the sphere dataset, whole gestures (raise, hold, retraction on the target's withdrawal), task paid from 0.8 s
 data:
   source: dataset
   dataset: synthetic:sphere  # the paper's movements with skewed strokes, plus elevations -75..+75 degrees
@@ -17,14 +17,14 @@ sim:
   precision_sd_deg: 10.0
   precision_ray: rule
   observe_aim: true
-  # Tempo: the task pays from 1 s after the movement toward the target began, so that when to arrive is left to
+  # Tempo: the task pays from 0.8 s after the movement toward the target began, so that when to arrive is left to
   # the style prior (the default, paid from the first step, rose in 0.5 s at 1.8x people's peak wrist speed).
-  task_onset_s: 1.0
+  task_onset_s: 0.8
   # A whole gesture: half the episodes withdraw their target (a clip's own target when its person retracted,
-  # any other 1.5-3 s after the movement began); the policy sees the withdrawal and is paid for rest after it.
+  # any other 1.8-3.2 s after the movement began); the policy sees the withdrawal and is paid for rest after it.
   observe_withdrawal: true
   withdraw_fraction: 0.5
-  withdraw_after_s: [1.5, 3.0]
+  withdraw_after_s: [1.8, 3.2]
   # Half the episodes start at a clip's first frame (at rest), not the 0.9 of amp-fr: with 0.9 only 3.5% of
   # episodes began at rest with a target behind, and after 2 M samples the policy pointed 70-87 deg off
   # behind, its pelvis never turning (evaluation starts every episode at rest).
