@@ -29,10 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from deixis.analysis.segment import SegmentationConfig, segment_clip
+from deixis.analysis.segment import SegmentationConfig, segment_clip, stroke_foot
 from deixis.body import HANDS
 from deixis.errors import DeixisError, FormatError
-from deixis.evaluation.protocol import CONTROL_HZ, Policy, control_steps, rollout_from_rest
+from deixis.evaluation.protocol import CONTROL_HZ, Policy, control_steps, qpos_clip, rollout_from_rest, with_rest
 from deixis.evaluation.single import default_hand
 from deixis.motion.clip import MotionClip, Movement, Target
 from deixis.pointing import pose_pointing_angle, pointing_reward
@@ -136,20 +136,6 @@ def read_targets_csv(path: str | Path, apex_at: float | None = None) -> list[Req
 
 
 # ----- motion and its measurement -------------------------------------------------------------------
-def qpos_clip(qpos: np.ndarray, fps: float = CONTROL_HZ) -> MotionClip:
-    """A MotionClip of simulated qpos (T, 35): root position, root quaternion (w x y z), 28 joint angles."""
-    qpos = np.asarray(qpos, float)
-    return MotionClip(fps, qpos[:, :3], qpos[:, 3:7], qpos[:, 7:])
-
-
-def with_rest(motion: MotionClip, frames: int) -> MotionClip:
-    """``motion`` after ``frames`` frames of its first pose (the rest pose), held."""
-    def pad(a: np.ndarray) -> np.ndarray:
-        return np.concatenate([np.repeat(a[:1], frames, axis=0), a])
-
-    return MotionClip(motion.fps, pad(motion.root_pos), pad(motion.root_quat), pad(motion.joints))
-
-
 def _analysis_padded(clip: MotionClip) -> tuple[MotionClip, int]:
     """The clip with rest held before it and itself played backwards (then rest) after it; and the pad (frames)."""
     pad = int(round(ANALYSIS_PAD_S * clip.fps))
@@ -174,10 +160,7 @@ def measure_phases(clip: MotionClip, hand: str) -> dict[str, float | None] | Non
         i1 = min(int(round(m.rise_end * rate)), pad + last)
         if i1 <= i0:
             return None
-        threshold = SegmentationConfig().onset_fraction * float(np.nanmax(v[i0 : i1 + 1]))
-        i = i0 + int(np.flatnonzero(v[i0 : i1 + 1] >= threshold)[0])
-        while i < i1 and v[i] >= threshold:  # the main stroke's end (at the latest, the segmenter's rise_end)
-            i += 1
+        i = stroke_foot(v, i0, i1, SegmentationConfig().onset_fraction)  # at the latest the segmenter's rise_end
 
         def inside(t: float) -> float | None:  # a boundary at the last frame is where the padding begins
             t = t - t0

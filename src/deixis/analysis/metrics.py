@@ -1,9 +1,13 @@
 """Per-movement metrics (paper section III): duration, rise time, peak hand speed over the movement, mean hand
-speed over the rise, endpoint precision at the apex under both pointing rules, and time-normalised profiles.
+speed over the rise, when the speed peaks within the rise, endpoint precision at the apex under both pointing
+rules, and time-normalised profiles.
 
 Speeds are the norm of the central-difference derivative (``np.gradient``) of the hand positions after the
 segmentation's low-pass filter (2nd-order Butterworth, zero phase, 10 Hz by default), in mm/s. The mean
 speed over the rise is the mean of the per-frame speeds from start to rise_end (path length / rise time).
+The time to peak speed is a fraction of the rise: (t_peak - start) / (rise_end - start), with t_peak the fastest
+frame of the rise refined by a parabola through it and its neighbours (a 30 Hz rollout's frames are 5-7 % of a
+rise apart). A minimum-jerk stroke gives 0.5; real aimed movements peak earlier (a longer deceleration).
 A censored movement (``Movement.end_censored`` / ``start_censored``: the take cut it) has no duration; one the
 take begins in the middle of has no rise time or mean speed either. Peak speed and precision use every movement.
 Precision uses ``deixis.pointing``: the angle between the rule's pointing ray and the target at the apex
@@ -20,12 +24,15 @@ from typing import Any
 import numpy as np
 
 from deixis.analysis.roles import MarkerRoles, resolve_roles
+from deixis.analysis.segment import SegmentationConfig, stroke_foot
 from deixis.body import Pose
 from deixis.motion.clip import Movement, Target
 from deixis.pointing import RULES, pointing_angle, pointing_reward, quadrant, rule_points, theta_hat
 
 #: Samples of a time-normalised profile: 0 % (start) to 100 % (end) of the movement.
 PROFILE_SAMPLES = 101
+#: The main stroke ends where the speed falls under this fraction of the rise's peak (the segmenter's threshold).
+STROKE_FRACTION = SegmentationConfig().onset_fraction
 
 
 @dataclass
@@ -51,8 +58,11 @@ class MovementMetrics:
     rise_time_s: float | None  # None when the take begins mid-movement
     peak_speed_mm_s: float
     mean_speed_mm_s: float | None  # None when the take begins mid-movement
+    peak_fraction: float | None = None  # time to peak speed / rise time; None when the take begins mid-movement
+    stroke_time_s: float | None = None  # start to the main stroke's end; None when the take begins mid-movement
     apex: dict[str, ApexPrecision] = field(default_factory=dict)
-    speed_profile: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    speed_profile: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)  # start to end, mm/s
+    rise_profile: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)  # start to rise_end, mm/s
     precision_profile: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
     @property
@@ -73,6 +83,7 @@ class MovementMetrics:
             "start_censored": m.start_censored, "end_censored": m.end_censored,
             "duration_s": self.duration_s, "rise_time_s": self.rise_time_s,
             "peak_speed_mm_s": self.peak_speed_mm_s, "mean_speed_mm_s": self.mean_speed_mm_s,
+            "peak_fraction": self.peak_fraction, "stroke_time_s": self.stroke_time_s,
         }
         for rule in RULES:
             p = self.apex.get(rule)
@@ -85,6 +96,29 @@ def time_normalised(times: np.ndarray, values: np.ndarray, t0: float, t1: float,
                     n: int = PROFILE_SAMPLES) -> np.ndarray:
     """``values`` sampled at n points evenly spread over [t0, t1] (linear interpolation)."""
     return np.interp(np.linspace(t0, t1, n), times, values)
+
+
+def peak_fraction(times: np.ndarray, speed: np.ndarray, t0: float, t1: float) -> float:
+    """When ``speed`` peaks within [t0, t1], as a fraction of t1 - t0 (the peak refined by a parabola through the
+    fastest frame and its neighbours, kept within the window)."""
+    span = _frames(times, t0, t1)
+    i = span.start + int(np.argmax(speed[span]))
+    t = times[i]
+    if 0 < i < len(speed) - 1:
+        a, b, c = speed[i - 1], speed[i], speed[i + 1]
+        curvature = a - 2 * b + c
+        if curvature < 0:
+            t += 0.5 * (a - c) / curvature * (times[i + 1] - times[i])
+    return float(np.clip((t - t0) / max(t1 - t0, 1e-9), 0.0, 1.0))
+
+
+def profile_correlation(a: np.ndarray, b: np.ndarray) -> float:
+    """How alike two profiles are in shape: their Pearson correlation (1: the same shape at any scale); NaN when
+    either is flat."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.std() == 0 or b.std() == 0:
+        return float("nan")
+    return float(np.corrcoef(a, b)[0, 1])
 
 
 def _frames(times: np.ndarray, t0: float, t1: float) -> slice:
@@ -142,7 +176,11 @@ def movement_metrics(take: str, index: int, task: str, movement: Movement, speed
         rise_time_s=None if m.start_censored else m.rise_time,
         peak_speed_mm_s=float(speed_mm[whole].max()),
         mean_speed_mm_s=None if m.start_censored else float(speed_mm[rise].mean()),
+        peak_fraction=None if m.start_censored else peak_fraction(times, speed_mm, m.start, m.rise_end),
+        stroke_time_s=None if m.start_censored else times[stroke_foot(speed_mm, rise.start, rise.stop - 1,
+                                                                    STROKE_FRACTION)] - m.start,
         speed_profile=time_normalised(times, speed_mm, m.start, m.end),
+        rise_profile=time_normalised(times, speed_mm, m.start, m.rise_end),
     )
     if rays and target is not None:
         apex_frame = min(int(round(m.rise_end * rate)), len(speed) - 1)

@@ -386,6 +386,17 @@ def _runs_below(v: np.ndarray, threshold: float, i0: int, i1: int) -> list[tuple
     return [(i0 + r0, i0 + r1 - 1) for r0, r1 in finite_runs(v[i0 : i1 + 1] < threshold)]
 
 
+def stroke_foot(v: np.ndarray, i0: int, i1: int, fraction: float) -> int:
+    """The end of the main stroke within frames [i0, i1]: where speed ``v``, once above ``fraction`` of its peak
+    there, first falls under it again (at the latest i1). Unlike rise_end it neither walks on while the speed
+    keeps falling nor extends over corrective sub-movements."""
+    threshold = fraction * float(np.nanmax(v[i0 : i1 + 1]))
+    i = i0 + int(np.flatnonzero(v[i0 : i1 + 1] >= threshold)[0])
+    while i < i1 and v[i] >= threshold:
+        i += 1
+    return i
+
+
 def _corrections(v: np.ndarray, pos: tuple[np.ndarray, ...], foot: int, hold_end: int, min_move: float,
                  prominence: float, fraction: float) -> int:
     """The apex after corrective sub-movements: from the main stroke's ``foot``, each following speed bump

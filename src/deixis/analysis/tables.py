@@ -5,6 +5,7 @@ Both tables cover the single-target takes, as in the paper. Table I counts movem
 quadrant. Table II gives mean ± sd (sample sd, ddof=1) over all movements ("both"), the dominant hand's
 and the other hand's (duration over complete movements only, each metric with its own n: see
 ``deixis.analysis.metrics`` on censored movements); the dominant hand is the dataset's ``dominant_hand`` (the paper's actor: right).
+Beside Table II (the paper does not report it): when the speed peaks, as a fraction of the rise.
 """
 
 from __future__ import annotations
@@ -25,6 +26,10 @@ METRIC_LABELS = {
     "peak_speed_mm_s": "Peak velocity (mm/s)",
     "mean_speed_mm_s": "Mean velocity over the rise (mm/s)",
 }
+#: Measured as Table II's metrics are, but not in the paper: a line of their own beside the table.
+EXTRA_METRICS = ("peak_fraction", "stroke_time_s")
+EXTRA_LABELS = {"peak_fraction": "Time to peak speed (fraction of the rise; minimum jerk: 0.5)",
+                "stroke_time_s": "Stroke time (s; the rise without its corrective sub-movements)"}
 PRECISION_KEYS = ("angle_deg", "theta_hat", "reward")
 PRECISION_LABELS = {"angle_deg": "angle (deg)", "theta_hat": "theta_hat", "reward": "reward r_pt (paper)"}
 RULE_LABELS = {"forearm": "forearm rule", "eye_fingertip": "eye-fingertip rule"}
@@ -68,7 +73,8 @@ def build_tables(analysis) -> dict[str, Any]:
         if m.quadrant is not None:
             counts[m.quadrant] += 1
     hands = {"right": sum(m.hand == "right" for m in moves), "left": sum(m.hand == "left" for m in moves)}
-    movements = {g: {k: summary([getattr(m, k) for m in ms]) for k in METRICS} for g, ms in groups.items()}
+    movements = {g: {k: summary([getattr(m, k) for m in ms]) for k in METRICS + EXTRA_METRICS}
+                 for g, ms in groups.items()}
     precision = {
         g: {rule: {k: summary([getattr(m.apex[rule], k) for m in ms if rule in m.apex]) for k in PRECISION_KEYS}
             for rule in RULES}
@@ -120,6 +126,12 @@ def table2_rows(data: dict[str, Any]) -> list[dict[str, Any]]:
             p = PAPER_MOVEMENTS[g][k]
             rows.append({"metric": k, "group": g, "mean": s["mean"], "sd": s["sd"], "n": s["n"],
                          "paper_mean": float(p[0]), "paper_sd": float(p[1])})
+    for k in EXTRA_METRICS:
+        for g in GROUPS:
+            s = data["movements"][g].get(k)
+            if s is not None:  # a tables.json from before the metric has none
+                rows.append({"metric": k, "group": g, "mean": s["mean"], "sd": s["sd"], "n": s["n"],
+                             "paper_mean": None, "paper_sd": None})
     for rule in RULES:
         for k in PRECISION_KEYS:
             for g in GROUPS:
@@ -214,13 +226,28 @@ def table2_markdown(data: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def extra_metrics_markdown(data: dict[str, Any]) -> str:
+    """The metrics beside Table II, one line each: ours per hand group (the paper does not report them)."""
+    dom = data["dominant_hand"]
+    names = {"both": "both", "dominant": f"dominant ({dom})",
+             "non_dominant": f"non-dominant ({'left' if dom == 'right' else 'right'})"}
+    lines = []
+    for k in EXTRA_METRICS:
+        if k not in data["movements"]["both"]:
+            continue
+        cells = [f"{names[g]} {_pm(data['movements'][g][k], 2)} (n={data['movements'][g][k]['n']})" for g in GROUPS]
+        lines.append(f"{EXTRA_LABELS[k]}, mean ± sd, not in the paper: " + "; ".join(cells) + ".")
+    return "\n".join(lines)
+
+
 def tables_i_ii_markdown(data: dict[str, Any]) -> str:
     """Tables I and II one after the other, as ``deixis analyze`` prints them (and the README shows them)."""
     return table1_markdown(data) + "\n\n" + table2_markdown(data)
 
 
 def markdown_report(data: dict[str, Any], notes: list[str], figure_files: list[str]) -> str:
-    parts = [f"# Dataset analysis: {data['dataset']}", "", table1_markdown(data), "", table2_markdown(data), ""]
+    parts = [f"# Dataset analysis: {data['dataset']}", "", table1_markdown(data), "", table2_markdown(data), "",
+             extra_metrics_markdown(data), ""]
     per_task = ", ".join(f"{k}: {v}" for k, v in sorted(data["movements_per_task"].items()))
     parts += [f"Movements found per task: {per_task}.", ""]
     if data.get("marker_roles"):

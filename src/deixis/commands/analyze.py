@@ -77,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
     analysis = analyze_dataset(ds, config, markers=markers or None)
     data = write_report(analysis, out, figures=not args.no_figures)
     print(tb.tables_i_ii_markdown(data))
+    print("\n" + tb.extra_metrics_markdown(data))
     for note in analysis.notes:
         print(f"note: {note}")
     if args.check:

@@ -1,5 +1,6 @@
 """``deixis evaluate POLICY...``: the held-out protocol (paper Tables III-IV, Fig. 5) for trained policies;
-with ``--referential`` also referential accuracy among distractors (Table V, ``referential.png``)."""
+with ``--referential`` also referential accuracy among distractors (Table V, ``referential.png``); with
+``--kinematics`` Table II's rows measured like the recordings (``kinematics.md``, ``kinematics.png``)."""
 
 from __future__ import annotations
 
@@ -33,6 +34,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         f"(default: {DEFAULT_TARGETS})")
     p.add_argument("--viewpoint", choices=tuple(VIEWPOINTS), default=None,
                    help=f"the observers' viewpoint for --referential (default: {DEFAULT_VIEWPOINT})")
+    p.add_argument("--kinematics", action="store_true",
+                   help="also measure Table II's rows like the recordings: rise time, peak and mean wrist speed, time "
+                        "to peak, profile shape, hold, retraction (kinematics.md, kinematics.png, results.json's "
+                        "<row>.kinematics)")
     p.set_defaults(func=run)
 
 
@@ -56,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     policies = [load_policy(p) for p in args.policies]
     ds = open_dataset(args.dataset)
     result = evaluate(policies, ds, Path(args.out), horizon=args.horizon, selection=args.selection,
-                      allow_train_targets=args.allow_train_targets, progress=print)
+                      allow_train_targets=args.allow_train_targets, progress=print, kinematics=args.kinematics)
     if args.referential:
         paths = evaluate_referential(policies, row_names(policies), result.episodes, Path(args.out), n_targets,
                                      args.viewpoint or DEFAULT_VIEWPOINT, synthetic=ds.synthetic, progress=print)
@@ -67,6 +72,8 @@ def run(args: argparse.Namespace) -> int:
     print(result.paths["markdown"].read_text())
     if args.referential:
         print(result.paths["referential_md"].read_text())
+    if args.kinematics:
+        print(result.paths["kinematics_md"].read_text())
     for kind, path in result.paths.items():
         print(f"{kind:>9}: {path}")
     return 0

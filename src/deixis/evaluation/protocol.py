@@ -226,6 +226,19 @@ def _summary(per_episode: list[dict[str, float]]) -> dict[str, dict[str, float]]
     return out
 
 
+def qpos_clip(qpos: np.ndarray, fps: float = CONTROL_HZ) -> MotionClip:
+    """A MotionClip of simulated qpos (T, 35): root position, root quaternion (w x y z), 28 joint angles."""
+    qpos = np.asarray(qpos, float)
+    return MotionClip(fps, qpos[:, :3], qpos[:, 3:7], qpos[:, 7:])
+
+
+def with_rest(motion: MotionClip, frames: int, after: int = 0) -> MotionClip:
+    """``motion`` after ``frames`` frames of its first pose (the rest pose), held, and before ``after`` frames of
+    its last pose, held (annotations are dropped)."""
+    idx = np.concatenate([np.zeros(frames, int), np.arange(motion.n_frames), np.full(after, motion.n_frames - 1)])
+    return MotionClip(motion.fps, motion.root_pos[idx], motion.root_quat[idx], motion.joints[idx])
+
+
 @dataclass
 class Rollout:
     """What a deterministic rollout from rest recorded, per env: pointing rewards and angles (N, T+1), NaN

@@ -23,7 +23,9 @@ from deixis.evaluation.protocol import (
     space_summary,
     spans_space,
 )
+from deixis.evaluation.kinematics import Kinematics, policy_kinematics, recordings_kinematics, write_kinematics
 from deixis.evaluation.report import plot_reward_curves, write_quadrant_table, write_tables
+from deixis.fileio import write_text_atomic
 
 
 @dataclass
@@ -32,6 +34,22 @@ class Evaluation:
     results: list[PolicyResult]  # the ground truth first (one row per rule), then the policies
     paths: dict[str, Path]
     heldout: dict[str, HeldoutStatus]  # per policy row: what its training saw of the evaluation targets
+
+
+def measure_kinematics(policies: list[Policy], names: list[str], episodes: list[EvalEpisode],
+                       results: list[PolicyResult], progress=None) -> list[Kinematics]:
+    """The recordings' kinematics (into the ground-truth row) and each policy's (into its row's summary)."""
+    recorded = recordings_kinematics(episodes, results[0].name)
+    measured = [recorded]
+    for policy, name in zip(policies, names):
+        if progress:
+            progress(f"kinematics of {name}: {len(episodes)} rollouts of the recorded movements' durations")
+        measured.append(policy_kinematics(policy, name, episodes, recorded))
+    by_name = {r.name: r for r in results}
+    for kin in measured:
+        stats, info = kin.summary(recorded)
+        by_name[kin.name].summary.update({"kinematics": stats, "kinematics_info": info})
+    return measured
 
 
 def row_names(policies: list[Policy]) -> list[str]:
@@ -50,7 +68,11 @@ def row_names(policies: list[Policy]) -> list[str]:
 
 
 def evaluate(policies: list[Policy], ds: Dataset, out_dir: Path, horizon: str = DEFAULT_HORIZON,
-             selection: str = "test", allow_train_targets: bool = False, progress=None) -> Evaluation:
+             selection: str = "test", allow_train_targets: bool = False, progress=None,
+             kinematics: bool = False) -> Evaluation:
+    """Tables III-IV and Fig. 5 of ``policies`` on ``selection``; with ``kinematics`` also Table II's rows
+    measured like the recordings (``deixis.evaluation.kinematics``: kinematics.md, kinematics.png, and each
+    row's ``kinematics`` and ``kinematics_info`` in results.json)."""
     episodes = heldout_episodes(ds, selection)
     names = row_names(policies)
     # refuse before spending any time
@@ -70,6 +92,7 @@ def evaluate(policies: list[Policy], ds: Dataset, out_dir: Path, horizon: str = 
     if per_quadrant:
         for r in results:
             r.summary.update(space_summary(r.per_episode, episodes))
+    moved = measure_kinematics(policies, names, episodes, results, progress) if kinematics else []
     row_rules = {ground_truth_name(rule): rule for rule in rules}
     row_rules.update({name: policy_rule(policy) for policy, name in zip(policies, names)})
     paths = write_tables({r.name: r.summary for r in results}, out_dir, synthetic=ds.synthetic, horizon=horizon,
@@ -77,6 +100,13 @@ def evaluate(policies: list[Policy], ds: Dataset, out_dir: Path, horizon: str = 
                          rules=row_rules)
     if per_quadrant:
         write_quadrant_table({r.name: r.summary for r in results}, paths["markdown"], selection)
+    if moved:
+        paths.update(write_kinematics(moved, {r.name: (r.summary["kinematics"], r.summary["kinematics_info"])
+                                              for r in results if "kinematics" in r.summary},
+                                      out_dir, selection, ds.synthetic))
+        markdown = paths["markdown"]
+        write_text_atomic(markdown, markdown.read_text() + "\nTable II's rows (kinematics, measured like the "
+                          "recordings): see [kinematics.md](kinematics.md), figure kinematics.png.\n")
     curves = {r.name: r.curves for r in results}
     paths["figure"] = plot_reward_curves(curves, [ep.label for ep in episodes], 1.0 / CONTROL_HZ,
                                          out_dir / "reward_curves.png")
