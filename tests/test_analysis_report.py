@@ -64,6 +64,8 @@ def test_metrics_of_a_known_movement():
     assert m.rise_time_s == pytest.approx(0.7, abs=0.02)
     # A minimum-jerk stroke in joint space: peak / mean speed close to 1.875, speeds in mm/s.
     assert 1.7 < m.peak_speed_mm_s / m.mean_speed_mm_s < 2.1
+    # ... and its speed peaks half way through the rise
+    assert m.peak_fraction == pytest.approx(0.5, abs=0.02) and m.stroke_time_s <= m.rise_time_s + 1e-9
     assert 500 < m.mean_speed_mm_s < 3000
     # The target lies on the forearm line at the apex: the forearm rule is exact, the eye-fingertip one is not.
     assert m.apex["forearm"].angle_deg < 1.0
@@ -88,6 +90,7 @@ def test_tables_count_single_target_movements(dataset):
     (c3d,) = analysis.metrics("single")[-1:]
     assert c3d.take == "markers_0" and c3d.rise_time_s == pytest.approx(0.7, abs=0.03)
     assert c3d.apex["forearm"].angle_deg < 1.0 and "eye_fingertip" in c3d.apex
+    assert c3d.peak_fraction == pytest.approx(0.5, abs=0.05)  # an imported take gets it too
 
 
 def test_analyze_command_writes_everything_and_the_segments(dataset, tmp_path, capsys):
@@ -103,6 +106,11 @@ def test_analyze_command_writes_everything_and_the_segments(dataset, tmp_path, c
     for group in ("both", "dominant", "non_dominant"):
         for key in ("duration_s", "rise_time_s", "peak_speed_mm_s", "mean_speed_mm_s"):
             assert set(data["movements"][group][key]) >= {"mean", "sd", "n"}
+    assert data["movements"]["both"]["peak_fraction"]["n"] == 5
+    assert data["movements"]["both"]["peak_fraction"]["mean"] == pytest.approx(0.5, abs=0.05)
+    assert "Time to peak speed (fraction of the rise" in printed
+    assert "peak_fraction" in (out / "movements.csv").read_text().splitlines()[0]
+    assert "peak_fraction" in (out / "table2_movements.csv").read_text()
     ds = Dataset.open(dataset)
     assert ds.take_entry("single_0").movement_source == "segmentation"
     sel = [ds.movement_target(r).id for r in ds.movements() if r.take == "selection_0"]

@@ -178,3 +178,30 @@ def test_demo_videos_show_the_front_and_the_back_target(eye_rule_policy, tmp_pat
     assert "[5/6] video: dm32 pointing at (2.0, -0.9, 1.45), in front" in out
     assert "[6/6] video: dm32 pointing at (-1.5, -1.0, 1.2), behind, with the right hand" in out
     assert out.count("best eye-fingertip-target angle") == 2
+
+
+def test_evaluate_kinematics_measures_a_policy_like_the_recordings(policies, synthetic_dataset, tmp_path, capsys):
+    from deixis.evaluation.kinematics import METRICS
+
+    _, raise_arm = policies
+    out = tmp_path / "kinematics"
+    assert main(["evaluate", str(raise_arm), "--dataset", str(synthetic_dataset.root), "--out", str(out),
+                 "--kinematics"]) == 0
+    printed = capsys.readouterr().out
+    # strict JSON: a metric without values is null with n = 0, never NaN
+    data = json.loads((out / "results.json").read_text(), parse_constant=lambda c: pytest.fail(f"{c} in JSON"))
+    episodes = len(synthetic_dataset.movements("test"))
+    for row, rate in (("ground truth", synthetic_dataset.movement_clip(synthetic_dataset.movements("test")[0]).fps),
+                      ("raise", 30.0)):
+        kinematics, info = data["results"][row]["kinematics"], data["results"][row]["kinematics_info"]
+        assert set(kinematics) == set(METRICS)
+        assert all(set(stats) == {"mean", "sd", "median", "p90", "n"} for stats in kinematics.values())
+        assert info["rate_hz"] == rate and info["episodes"] == episodes
+    recorded, raised = (data["results"][row] for row in ("ground truth", "raise"))
+    assert recorded["kinematics_info"]["retracted"] == episodes == recorded["kinematics"]["retraction_s"]["n"]
+    assert recorded["kinematics_info"]["profile_r_of_means"] == pytest.approx(1.0)
+    # the constant action raises the right arm at once and holds it: a fast stroke, never a retraction
+    assert raised["kinematics_info"]["retracted"] == 0 and raised["kinematics"]["retraction_s"]["mean"] is None
+    assert raised["kinematics"]["rise_time_s"]["n"] == raised["kinematics_info"]["movements_found"] > 0
+    assert "no retraction in any" in printed and "paper, Table II" in printed
+    assert (out / "kinematics.png").stat().st_size > 10_000 and "kinematics.md" in (out / "tables.md").read_text()

@@ -177,8 +177,8 @@ def movement_metrics(take: str, index: int, task: str, movement: Movement, speed
         peak_speed_mm_s=float(speed_mm[whole].max()),
         mean_speed_mm_s=None if m.start_censored else float(speed_mm[rise].mean()),
         peak_fraction=None if m.start_censored else peak_fraction(times, speed_mm, m.start, m.rise_end),
-        stroke_time_s=None if m.start_censored else times[stroke_foot(speed_mm, rise.start, rise.stop - 1,
-                                                                    STROKE_FRACTION)] - m.start,
+        stroke_time_s=None if m.start_censored else float(
+            times[stroke_foot(speed_mm, rise.start, rise.stop - 1, STROKE_FRACTION)] - m.start),
         speed_profile=time_normalised(times, speed_mm, m.start, m.end),
         rise_profile=time_normalised(times, speed_mm, m.start, m.rise_end),
     )

@@ -168,10 +168,10 @@ def kinematics_markdown(rows: dict[str, tuple[dict, dict]], selection: str, synt
              "| row | rate (Hz) | movements | retracts | " + " | ".join(titles) + " |",
              "|---|---|---|---|" + "---|" * len(COLUMNS)]
     for name, (stats, info) in rows.items():
-        n, k = info["episodes"], info["retracted"]
+        n, k = info["movements_found"], info["retracted"]  # of the movements the segmenter found
         retracts = "all" if k == n else ("no retraction in any" if k == 0 else f"no retraction in {n - k} of {n}")
         cells = [_cell(stats[key], 2, median) for key, median in COLUMNS]
-        lines.append(f"| {name} | {info['rate_hz']:g} | {info['movements_found']} of {n} | {retracts} | "
+        lines.append(f"| {name} | {info['rate_hz']:g} | {n} of {info['episodes']} | {retracts} | "
                      + " | ".join(cells) + " |")
     # the paper gives means and sds, no medians
     paper = [f"{PAPER_ROW[key][0]:.2f} ± {PAPER_ROW[key][1]:.2f}" if key in PAPER_ROW and not median else "–"
@@ -221,8 +221,9 @@ def plot_kinematics(rows: list[Kinematics], path: Path, selection: str) -> Path:
     rise_ax.set_xlabel("time (% of the rise, start to apex)")
     rise_ax.set_ylabel("wrist speed (m/s)")
     rise_ax.set_title(f"Speed over the rise, mean ± sd ({selection!r})", fontsize=10)
-    time_ax.set_xlabel("time since the movement's start (s); mean over the movements still going, to the median end")
-    time_ax.set_title("Speed over the whole movement: rise, hold, retraction", fontsize=10)
+    time_ax.set_xlabel("time since the movement's start (s)")
+    time_ax.set_title("Speed over the whole movement (rise, hold, retraction): mean ± sd of the movements\n"
+                      "still going, drawn to the median end", fontsize=10)
     for ax in (rise_ax, time_ax):
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
