@@ -98,3 +98,14 @@ def test_a_policy_that_never_retracts_has_no_hold_or_retraction_and_says_so():
     assert "no retraction in 1 of 2" in table and "no retraction in any" in table
     assert "| never | 120 | 1 of 1 |" in table and "nan" not in table.lower()
     assert "paper, Table II" in table and "0.71 ± 0.31" in table  # the paper's rise time, from its one source
+
+
+def test_at_the_policies_rate_the_stroke_keeps_its_time_and_the_rise_reads_late():
+    """What 30 Hz does to the same stroke (docs/design.md D31): the stroke time and the peak stay, while the
+    segmenter's rise end walks on over the low-pass filter's tail into a perfectly still hold, 4 frames late."""
+    fine, _, _ = clip_kinematics(arm_clip(), "right")
+    coarse, _, _ = clip_kinematics(arm_clip(rate=30.0), "right")
+    assert coarse["stroke_time_s"] == pytest.approx(fine["stroke_time_s"], abs=0.04)
+    assert coarse["peak_speed_m_s"] == pytest.approx(fine["peak_speed_m_s"], rel=0.03)
+    assert coarse["stroke_peak_fraction"] == pytest.approx(0.5, abs=0.05)
+    assert 0.08 < coarse["rise_time_s"] - fine["rise_time_s"] < 0.2

@@ -60,6 +60,7 @@ class MovementMetrics:
     mean_speed_mm_s: float | None  # None when the take begins mid-movement
     peak_fraction: float | None = None  # time to peak speed / rise time; None when the take begins mid-movement
     stroke_time_s: float | None = None  # start to the main stroke's end; None when the take begins mid-movement
+    stroke_peak_fraction: float | None = None  # time to peak speed / stroke time
     apex: dict[str, ApexPrecision] = field(default_factory=dict)
     speed_profile: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)  # start to end, mm/s
     rise_profile: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)  # start to rise_end, mm/s
@@ -84,6 +85,7 @@ class MovementMetrics:
             "duration_s": self.duration_s, "rise_time_s": self.rise_time_s,
             "peak_speed_mm_s": self.peak_speed_mm_s, "mean_speed_mm_s": self.mean_speed_mm_s,
             "peak_fraction": self.peak_fraction, "stroke_time_s": self.stroke_time_s,
+            "stroke_peak_fraction": self.stroke_peak_fraction,
         }
         for rule in RULES:
             p = self.apex.get(rule)
@@ -177,11 +179,13 @@ def movement_metrics(take: str, index: int, task: str, movement: Movement, speed
         peak_speed_mm_s=float(speed_mm[whole].max()),
         mean_speed_mm_s=None if m.start_censored else float(speed_mm[rise].mean()),
         peak_fraction=None if m.start_censored else peak_fraction(times, speed_mm, m.start, m.rise_end),
-        stroke_time_s=None if m.start_censored else float(
-            times[stroke_foot(speed_mm, rise.start, rise.stop - 1, STROKE_FRACTION)] - m.start),
         speed_profile=time_normalised(times, speed_mm, m.start, m.end),
         rise_profile=time_normalised(times, speed_mm, m.start, m.rise_end),
     )
+    if not m.start_censored:
+        stroke_end = float(times[stroke_foot(speed_mm, rise.start, rise.stop - 1, STROKE_FRACTION)])
+        metrics.stroke_time_s = stroke_end - m.start
+        metrics.stroke_peak_fraction = peak_fraction(times, speed_mm, m.start, stroke_end)
     if rays and target is not None:
         apex_frame = min(int(round(m.rise_end * rate)), len(speed) - 1)
         metrics.apex = apex_precision(rays, apex_frame, target)

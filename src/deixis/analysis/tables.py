@@ -27,9 +27,10 @@ METRIC_LABELS = {
     "mean_speed_mm_s": "Mean velocity over the rise (mm/s)",
 }
 #: Measured as Table II's metrics are, but not in the paper: a line of their own beside the table.
-EXTRA_METRICS = ("peak_fraction", "stroke_time_s")
+EXTRA_METRICS = ("peak_fraction", "stroke_time_s", "stroke_peak_fraction")
 EXTRA_LABELS = {"peak_fraction": "Time to peak speed (fraction of the rise; minimum jerk: 0.5)",
-                "stroke_time_s": "Stroke time (s; the rise without its corrective sub-movements)"}
+                "stroke_time_s": "Stroke time (s; the rise without its corrective sub-movements)",
+                "stroke_peak_fraction": "Time to peak speed (fraction of the stroke)"}
 PRECISION_KEYS = ("angle_deg", "theta_hat", "reward")
 PRECISION_LABELS = {"angle_deg": "angle (deg)", "theta_hat": "theta_hat", "reward": "reward r_pt (paper)"}
 RULE_LABELS = {"forearm": "forearm rule", "eye_fingertip": "eye-fingertip rule"}

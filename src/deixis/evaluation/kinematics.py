@@ -35,12 +35,12 @@ from deixis.motion.clip import MotionClip
 LEAD_S = 0.5
 #: The speed traces of the figure's second panel are sampled this often (s) from the movement's start.
 TRACE_DT = 1.0 / 60.0
-METRICS = ("rise_time_s", "stroke_time_s", "peak_speed_m_s", "mean_speed_m_s", "peak_fraction", "profile_r", "hold_s",
-           "retraction_s", "duration_s")
-LABELS = {"rise_time_s": "rise time (s)", "stroke_time_s": "stroke time (s)", "peak_speed_m_s": "peak wrist speed (m/s)",
-          "mean_speed_m_s": "mean speed over the rise (m/s)", "peak_fraction": "time to peak (fraction of rise)",
-          "profile_r": "profile r", "hold_s": "hold (s)", "retraction_s": "retraction (s)",
-          "duration_s": "duration (s)"}
+METRICS = ("rise_time_s", "stroke_time_s", "peak_speed_m_s", "mean_speed_m_s", "peak_fraction",
+           "stroke_peak_fraction", "profile_r", "hold_s", "retraction_s", "duration_s")
+LABELS = {"rise_time_s": "rise (s)", "stroke_time_s": "stroke (s)", "peak_speed_m_s": "peak speed (m/s)",
+          "mean_speed_m_s": "mean speed, rise (m/s)", "peak_fraction": "peak at (of rise)",
+          "stroke_peak_fraction": "peak at (of stroke)", "profile_r": "profile r", "hold_s": "hold (s)",
+          "retraction_s": "retraction (s)", "duration_s": "duration (s)"}
 #: The paper's Table II ("both" hands) in this module's units.
 PAPER_ROW = {"rise_time_s": PAPER_MOVEMENTS["both"]["rise_time_s"],
              "peak_speed_m_s": tuple(v / 1e3 for v in PAPER_MOVEMENTS["both"]["peak_speed_mm_s"]),
@@ -114,7 +114,8 @@ def clip_kinematics(clip: MotionClip, hand: str) -> tuple[dict | None, np.ndarra
     retracted = not move.end_censored
     row = {"rise_time_s": m.rise_time_s, "peak_speed_m_s": m.peak_speed_mm_s / 1e3,
            "mean_speed_m_s": None if m.mean_speed_mm_s is None else m.mean_speed_mm_s / 1e3,
-           "stroke_time_s": m.stroke_time_s, "peak_fraction": m.peak_fraction, "retracted": retracted,
+           "stroke_time_s": m.stroke_time_s, "peak_fraction": m.peak_fraction,
+           "stroke_peak_fraction": m.stroke_peak_fraction, "retracted": retracted,
            "hold_s": move.hold_end - move.rise_end if retracted else None,
            "retraction_s": move.end - move.hold_end if retracted else None, "duration_s": m.duration_s}
     speed = hand_speed(clip_hand_tracks(padded, frame="world")[hand], padded.fps, SegmentationConfig().cutoff_hz)
@@ -155,38 +156,42 @@ def _cell(stats: dict, digits: int = 2, median: bool = False) -> str:
     return f"{stats['mean']:.{digits}f} ± {stats['sd']:.{digits}f}"
 
 
-COLUMNS = (("rise_time_s", True), ("rise_time_s", False), ("stroke_time_s", True), ("peak_speed_m_s", False), ("mean_speed_m_s", False),
-           ("peak_fraction", False), ("profile_r", False), ("hold_s", False), ("retraction_s", False),
-           ("duration_s", False))
+COLUMNS = (("rise_time_s", True), ("rise_time_s", False), ("stroke_time_s", True), ("peak_speed_m_s", False),
+           ("mean_speed_m_s", False), ("peak_fraction", False), ("stroke_peak_fraction", False), ("profile_r", False),
+           ("hold_s", False), ("retraction_s", False), ("duration_s", False))
+#: Where the column of the mean profiles' correlation (one number per row) goes: after the per-movement one.
+MEANS_COLUMN = COLUMNS.index(("profile_r", False)) + 1
 
 
 def kinematics_markdown(rows: dict[str, tuple[dict, dict]], selection: str, synthetic: bool) -> str:
     """Table II's rows for the recordings and each policy (``rows``: name -> (kinematics, kinematics_info)),
     beside the paper's Table II."""
-    titles = [("median " if median else "") + LABELS[key] for key, median in COLUMNS]
+    titles = [LABELS[key] + (", median" if median else "") for key, median in COLUMNS]
+    titles.insert(MEANS_COLUMN, "profile r, means")
     lines = [f"**Kinematics ({selection!r}), measured like the recordings: Table II's rows, mean ± sd**", "",
              "| row | rate (Hz) | movements | retracts | " + " | ".join(titles) + " |",
-             "|---|---|---|---|" + "---|" * len(COLUMNS)]
+             "|---|---|---|---|" + "---|" * (len(COLUMNS) + 1)]
     for name, (stats, info) in rows.items():
         n, k = info["movements_found"], info["retracted"]  # of the movements the segmenter found
         retracts = "all" if k == n else ("no retraction in any" if k == 0 else f"no retraction in {n - k} of {n}")
         cells = [_cell(stats[key], 2, median) for key, median in COLUMNS]
+        r = info["profile_r_of_means"]
+        cells.insert(MEANS_COLUMN, "–" if r is None else f"{r:.2f}")
         lines.append(f"| {name} | {info['rate_hz']:g} | {n} of {info['episodes']} | {retracts} | "
                      + " | ".join(cells) + " |")
     # the paper gives means and sds, no medians
     paper = [f"{PAPER_ROW[key][0]:.2f} ± {PAPER_ROW[key][1]:.2f}" if key in PAPER_ROW and not median else "–"
              for key, median in COLUMNS]
+    paper.insert(MEANS_COLUMN, "–")
     lines.append("| paper, Table II (real mocap, 83 movements) | – | 83 | yes | " + " | ".join(paper) + " |")
-    means = "; ".join(f"{name} {info['profile_r_of_means']:.3f}" for name, (_, info) in rows.items()
-                      if info["profile_r_of_means"] is not None)
-    source = "SYNTHETIC recordings (not the paper's)" if synthetic else "imported recordings"
-    lines += ["", f"Our rows: the project's segmenter and `deixis analyze`'s metrics on each file at its own rate "
-              f"(policies' rollouts 30 Hz, the {source} at their rate), wrist speed from forward kinematics, "
-              "10 Hz low-pass. Rise time: start to apex (the segmenter's rise_end, which takes in corrective "
-              "sub-movements); stroke time: start to where the speed first falls under 5 % of its peak. Time to peak: when the wrist's speed peaks, as a fraction of the rise (a minimum-jerk "
-              "stroke gives 0.5). Profile r: the correlation of each rise's time-normalised speed profile with its "
-              f"recording's; of the mean profiles: {means}. Hold, retraction and duration only where the file "
-              "has the retraction (\"retracts\" counts them); every policy is shown its target to the end."]
+    source = "SYNTHETIC recordings, not the paper's" if synthetic else "imported recordings"
+    lines += ["", f"Our rows ({source}): the project's segmenter and `deixis analyze`'s metrics on each file at its "
+              "own rate (the rate column), wrist speed from forward kinematics, 10 Hz low-pass. Rise: start to apex (the segmenter's rise_end, corrective sub-movements included); stroke: "
+              "start to where the speed first falls under 5 % of its peak. Peak at: when the speed peaks, as a "
+              "fraction of the rise or stroke (minimum jerk: 0.5). Profile r: the correlation of the speed over "
+              "the time-normalised rise with the recording's, per movement; \"means\": of the mean profiles. "
+              "Hold, retraction and duration only for movements that retract; every policy is shown its target "
+              "for the recorded movement's whole duration."]
     return "\n".join(lines) + "\n"
 
 
@@ -198,7 +203,7 @@ def plot_kinematics(rows: list[Kinematics], path: Path, selection: str) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (rise_ax, time_ax) = plt.subplots(1, 2, figsize=(12, 4), constrained_layout=True)
+    fig, (rise_ax, time_ax) = plt.subplots(1, 2, figsize=(12, 4.4), constrained_layout=True)
     pct = np.linspace(0, 100, PROFILE_SAMPLES)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, kin in enumerate(rows):
@@ -206,7 +211,7 @@ def plot_kinematics(rows: list[Kinematics], path: Path, selection: str) -> Path:
         mean, sd, n = kin.mean_profile()
         if n:
             rise_ax.plot(pct, mean / 1e3, label=f"{kin.name} (n={n}, {kin.rate_hz:g} Hz)", **style)
-            rise_ax.fill_between(pct, (mean - sd) / 1e3, (mean + sd) / 1e3, color=style["color"], alpha=0.15)
+            rise_ax.fill_between(pct, (mean - sd) / 1e3, (mean + sd) / 1e3, color=style["color"], alpha=0.1)
         traces = [t for t in kin.traces if t is not None]
         if traces:
             # drawn while at least half the movements still go on
@@ -217,13 +222,14 @@ def plot_kinematics(rows: list[Kinematics], path: Path, selection: str) -> Path:
                 mean_t, sd_t = np.nanmean(grid, 0), np.nanstd(grid, 0)
             seconds = np.arange(grid.shape[1]) * TRACE_DT
             time_ax.plot(seconds, mean_t, label=kin.name, **style)
-            time_ax.fill_between(seconds, mean_t - sd_t, mean_t + sd_t, color=style["color"], alpha=0.15)
+            time_ax.fill_between(seconds, mean_t - sd_t, mean_t + sd_t, color=style["color"], alpha=0.1)
     rise_ax.set_xlabel("time (% of the rise, start to apex)")
     rise_ax.set_ylabel("wrist speed (m/s)")
-    rise_ax.set_title(f"Speed over the rise, mean ± sd ({selection!r})", fontsize=10)
+    rise_ax.set_title(f"Speed over the time-normalised rise, mean ± sd\n({selection!r}: the profile r's basis)",
+                      fontsize=10)
     time_ax.set_xlabel("time since the movement's start (s)")
-    time_ax.set_title("Speed over the whole movement (rise, hold, retraction): mean ± sd of the movements\n"
-                      "still going, drawn to the median end", fontsize=10)
+    time_ax.set_title("Speed over the whole movement: rise, hold, retraction\n"
+                      "(mean ± sd of the movements still going, to the median end)", fontsize=10)
     for ax in (rise_ax, time_ax):
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
