@@ -93,10 +93,16 @@ def test_a_policy_that_never_retracts_has_no_hold_or_retraction_and_says_so():
     never = kinematics_of("never", [arm_clip(retract_s=None, hold_s=2.0)])
     never_stats, never_info = never.with_profile_scores(recorded).summary(recorded)
     assert never_stats["retraction_s"] == {"mean": None, "sd": None, "median": None, "p90": None, "n": 0}
+    still = Kinematics("still", 30.0, [None], [None], [None])  # a policy that never moves: nothing found
+    still_stats, still_info = still.with_profile_scores(recorded).summary(recorded)
+    assert still_info["movements_found"] == 0 and still_info["profile_r_of_means"] is None
+    assert all(s["n"] == 0 for s in still_stats.values())
     table = kinematics_markdown({"recordings": recorded.summary(recorded), "held": (stats, info),
-                                 "never": (never_stats, never_info)}, "test", synthetic=True)
+                                 "never": (never_stats, never_info), "still": (still_stats, still_info)},
+                                "test", synthetic=True)
     assert "no retraction in 1 of 2" in table and "no retraction in any" in table
-    assert "| never | 120 | 1 of 1 |" in table and "nan" not in table.lower()
+    assert "| never | 120 | 1 of 1 |" in table and "| still | 30 | 0 of 1 | – |" in table
+    assert "nan" not in table.lower()
     assert "paper, Table II" in table and "0.71 ± 0.31" in table  # the paper's rise time, from its one source
 
 

@@ -54,7 +54,7 @@ class Kinematics:
     """One row's movements (the recordings' or a policy's), one entry per episode; None: no movement found."""
 
     name: str
-    rate_hz: float
+    rate_hz: float | None  # None: the files' rates differ
     rows: list[dict[str, float | None] | None]
     rise_profiles: list[np.ndarray | None] = field(repr=False)  # mm/s, PROFILE_SAMPLES points, start to apex
     traces: list[np.ndarray | None] = field(repr=False)  # m/s every TRACE_DT s from the start to the end
@@ -127,7 +127,7 @@ def clip_kinematics(clip: MotionClip, hand: str) -> tuple[dict | None, np.ndarra
 def clips_kinematics(name: str, clips: list[MotionClip], episodes: list[EvalEpisode]) -> Kinematics:
     measured = [clip_kinematics(clip, ep.hand) for clip, ep in zip(clips, episodes)]
     rates = sorted({clip.fps for clip in clips})
-    return Kinematics(name, rates[0] if len(rates) == 1 else float("nan"), [m[0] for m in measured],
+    return Kinematics(name, rates[0] if len(rates) == 1 else None, [m[0] for m in measured],
                       [m[1] for m in measured], [m[2] for m in measured])
 
 
@@ -173,11 +173,13 @@ def kinematics_markdown(rows: dict[str, tuple[dict, dict]], selection: str, synt
              "|---|---|---|---|" + "---|" * (len(COLUMNS) + 1)]
     for name, (stats, info) in rows.items():
         n, k = info["movements_found"], info["retracted"]  # of the movements the segmenter found
-        retracts = "all" if k == n else ("no retraction in any" if k == 0 else f"no retraction in {n - k} of {n}")
+        retracts = ("–" if n == 0 else "all" if k == n else "no retraction in any" if k == 0
+                    else f"no retraction in {n - k} of {n}")
         cells = [_cell(stats[key], 2, median) for key, median in COLUMNS]
         r = info["profile_r_of_means"]
         cells.insert(MEANS_COLUMN, "–" if r is None else f"{r:.2f}")
-        lines.append(f"| {name} | {info['rate_hz']:g} | {n} of {info['episodes']} | {retracts} | "
+        rate = "mixed" if info["rate_hz"] is None else f"{info['rate_hz']:g}"
+        lines.append(f"| {name} | {rate} | {n} of {info['episodes']} | {retracts} | "
                      + " | ".join(cells) + " |")
     # the paper gives means and sds, no medians
     paper = [f"{PAPER_ROW[key][0]:.2f} ± {PAPER_ROW[key][1]:.2f}" if key in PAPER_ROW and not median else "–"
@@ -210,7 +212,8 @@ def plot_kinematics(rows: list[Kinematics], path: Path, selection: str) -> Path:
         style = {"color": "black", "ls": "--", "lw": 2} if i == 0 else {"color": colours[(i - 1) % len(colours)]}
         mean, sd, n = kin.mean_profile()
         if n:
-            rise_ax.plot(pct, mean / 1e3, label=f"{kin.name} (n={n}, {kin.rate_hz:g} Hz)", **style)
+            rate = "mixed rates" if kin.rate_hz is None else f"{kin.rate_hz:g} Hz"
+            rise_ax.plot(pct, mean / 1e3, label=f"{kin.name} (n={n}, {rate})", **style)
             rise_ax.fill_between(pct, (mean - sd) / 1e3, (mean + sd) / 1e3, color=style["color"], alpha=0.1)
         traces = [t for t in kin.traces if t is not None]
         if traces:
