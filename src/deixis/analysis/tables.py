@@ -5,7 +5,8 @@ Both tables cover the single-target takes, as in the paper. Table I counts movem
 quadrant. Table II gives mean ± sd (sample sd, ddof=1) over all movements ("both"), the dominant hand's
 and the other hand's (duration over complete movements only, each metric with its own n: see
 ``deixis.analysis.metrics`` on censored movements); the dominant hand is the dataset's ``dominant_hand`` (the paper's actor: right).
-Beside Table II (the paper does not report it): when the speed peaks, as a fraction of the rise.
+Beside Table II (the paper does not report them): when the speed peaks, as a fraction of the rise and of the
+main stroke, and the stroke's duration (``deixis.analysis.metrics``).
 """
 
 from __future__ import annotations
