@@ -52,7 +52,10 @@ def main() -> None:
     ds = open_dataset(args.dataset, progress=False)
     episodes = heldout_episodes(ds, args.split)
     refs = ds.selection(args.split).refs
-    requests = [Request(f"m{i:02d}", ep.target, ep.hand, hold=args.hold) for i, ep in enumerate(episodes)]
+    # a movement without an apex has nothing to hold: found first without a withdrawal, then left out (counted)
+    plain = generate(policy, [Request(f"m{i:02d}", ep.target, ep.hand) for i, ep in enumerate(episodes)], 2.4)
+    requests = [Request(f"m{i:02d}", ep.target, ep.hand, hold=args.hold if r.apex_s is not None else None)
+                for i, (ep, r) in enumerate(zip(episodes, plain))]
     results = generate(policy, requests, 2.4)
     rest = {hand: wrist_positions(humanoid().rest_pose()[None], hand)[0] for hand in ("right", "left")}
     rows = []
@@ -89,6 +92,7 @@ def main() -> None:
         "retraction_s": stats("retraction_s"),
         "recorded_retraction_s": stats("recorded_retraction_s"),
         "falls": int(sum(r["fell"] for r in rows)), "n": len(rows),
+        "no_apex": int(sum(r["apex_s"] is None for r in rows)),
     }
     if summary["retraction_s"] and summary["recorded_retraction_s"]:
         summary["retraction_ratio_median"] = summary["retraction_s"]["median"] / summary["recorded_retraction_s"]["median"]
