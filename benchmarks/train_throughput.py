@@ -62,7 +62,7 @@ def measure(name: str, nthread: int, update_threads: int, iterations: int) -> di
     samples = exp.train.samples_per_iteration
     total = statistics.median(totals[1:])
     rollout = statistics.median(rollout_times[1:])
-    return {"experiment": name, "mujoco_threads": nthread, "rollout_torch_threads": exp.train.torch_threads,
+    return {"experiment": exp.name, "mujoco_threads": nthread, "rollout_torch_threads": exp.train.torch_threads,
             "update_threads": update_threads,
             "num_envs": exp.train.num_envs, "samples_per_iteration": samples,
             "rollout_s": round(rollout, 3), "update_s": round(total - rollout, 3), "iteration_s": round(total, 3),

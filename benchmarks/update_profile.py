@@ -1,7 +1,7 @@
 """Where a training iteration's learner time goes: the PPO update, the AMP discriminator update, the style reward
 and the rollout's per-step policy and value forwards, against what a plain float32 matrix product reaches.
 
-    .venv/bin/python benchmarks/update_profile.py [--experiments amp-fr amp-fr-fast] [--repeats 4]
+    .venv/bin/python benchmarks/update_profile.py [--experiments amp-fr configs/ablations/amp-fr-fast.yaml] [--repeats 4]
         [--out benchmarks/results/update_profile.json]
 
 For each experiment it collects one real rollout (``train.num_envs`` x ``train.steps_per_iteration``), then times
@@ -72,7 +72,7 @@ def profile(name: str, repeats: int) -> dict:
         rollout, _ = collect_rollout(trainer.env, trainer.ppo, obs, exp.train.steps_per_iteration, on_step=recorder)
         ppo, amp = trainer.ppo, trainer.amp
         features = np.concatenate(recorder.amp_obs) if amp is not None else None
-        row = {"experiment": name, "samples_per_iteration": rollout.num_samples,
+        row = {"experiment": exp.name, "samples_per_iteration": rollout.num_samples,
                "act_ms_per_step": 1e3 * timed(lambda: ppo.act(obs), 20 * repeats)}
         for threads in (1, 2):
             torch.set_num_threads(threads)
@@ -95,7 +95,7 @@ def profile(name: str, repeats: int) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--experiments", nargs="+", default=["amp-fr", "amp-fr-fast"])
+    parser.add_argument("--experiments", nargs="+", default=["amp-fr", "configs/ablations/amp-fr-fast.yaml"])
     parser.add_argument("--repeats", type=int, default=4, help="timed repeats per part (the first is a warm-up)")
     parser.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "update_profile.json"))
     args = parser.parse_args(argv)

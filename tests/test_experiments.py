@@ -1,11 +1,92 @@
-"""Experiment configs: the bundled files load and say what the paper's experiments say; errors name the key."""
+"""Experiment configs: bundled files and ablations resolve as before, bases compose, errors name the key."""
 
+import json
 import re
+from pathlib import Path
 
 import pytest
+import yaml
 
 from deixis.errors import DeixisError
-from deixis.experiments import Experiment, experiment_names, load_experiment
+from deixis.experiments import ALIASES, Experiment, experiment_names, load_experiment
+
+ROOT = Path(__file__).resolve().parents[1]
+ABLATIONS = ROOT / "configs" / "ablations"
+PACKAGE = ROOT / "src" / "deixis" / "experiments"
+# Every experiment's resolved config as it was before the files gained base: keys (generated once from main).
+SNAPSHOT = json.loads((Path(__file__).parent / "experiments_resolved.json").read_text())
+SECTIONS = ("data", "sim", "ppo", "amp", "train")
+
+
+def resolved(exp: Experiment) -> dict:
+    return json.loads(json.dumps(exp.to_dict()))  # tuples as lists, as in the snapshot
+
+
+def test_every_bundled_experiment_resolves_exactly_as_before():
+    assert sorted(SNAPSHOT["bundled"]) == experiment_names()
+    for name, config in SNAPSHOT["bundled"].items():
+        assert resolved(load_experiment(name)) == config, name
+
+
+def test_every_ablation_resolves_exactly_as_before():
+    assert sorted(p.stem for p in ABLATIONS.glob("*.yaml")) == sorted(SNAPSHOT["ablations"])
+    for name, config in SNAPSHOT["ablations"].items():
+        assert resolved(load_experiment(ABLATIONS / f"{name}.yaml")) == config, name
+
+
+@pytest.mark.parametrize("path", sorted(ABLATIONS.glob("*.yaml")) + sorted(PACKAGE.glob("*.yaml")),
+                         ids=lambda p: p.stem)
+def test_a_file_with_a_base_states_exactly_what_differs_from_it(path):
+    raw = yaml.safe_load(path.read_text())
+    if "base" not in raw:
+        assert path.parent == PACKAGE, "an ablation is a diff of its base"
+        return
+    base = load_experiment(path.parent / raw["base"] if raw["base"].endswith(".yaml") else raw["base"]).to_dict()
+    exp = load_experiment(path).to_dict()
+    stated = {(section, key) for section in SECTIONS for key in raw.get(section) or {}}
+    differ = {(section, key) for section in SECTIONS for key, value in exp[section].items()
+              if value != base[section][key]}
+    assert differ == stated
+
+
+def test_an_alias_is_its_bundled_experiment_under_the_name_it_was_trained_as():
+    for alias, bundled in ALIASES.items():
+        a, b = load_experiment(alias), load_experiment(bundled)
+        assert a.name == alias and b.name == bundled
+        assert (a.data, a.sim, a.ppo, a.amp, a.train) == (b.data, b.sim, b.ppo, b.amp, b.train)
+
+
+def test_a_base_merges_section_by_section_and_the_name_is_the_files(tmp_path):
+    (tmp_path / "mid.yaml").write_text("base: dm32\ndescription: mid\nsim:\n  w_task: 0.2\nppo:\n  epochs: 3\n")
+    (tmp_path / "top.yaml").write_text("base: mid.yaml\nppo:\n  actor_hidden: [64]\n")
+    top, dm32 = load_experiment(tmp_path / "top.yaml"), load_experiment("dm32")
+    assert (top.name, top.description) == ("top", "")
+    assert top.sim == dm32.sim.with_updates(w_task=0.2)
+    assert (top.ppo.epochs, top.ppo.actor_hidden, top.ppo.critic_hidden) == (3, [64], dm32.ppo.critic_hidden)
+    assert (top.data, top.amp, top.train) == (dm32.data, dm32.amp, dm32.train)
+
+
+@pytest.mark.parametrize("files, message", [
+    ({"a.yaml": "base: b.yaml\n", "b.yaml": "base: a.yaml\n"}, "a.yaml: base cycle a -> b -> a; remove one of"),
+    ({"a.yaml": "base: nowhere.yaml\n"}, "a.yaml: base: experiment file"),
+    ({"a.yaml": "base: dm64\n"}, "a.yaml: base: unknown experiment 'dm64'; bundled: amp-fr"),
+    ({"a.yaml": "base: [dm32]\n"}, "a.yaml: base must be a bundled experiment's name or a YAML path"),
+    ({"a.yaml": "base: b.yaml\n", "b.yaml": "ppo:\n  epoch: 3\n"}, "b.yaml: unknown key ppo.epoch; allowed:"),
+    ({"a.yaml": "base: dm32\nbsae: dm4\n"}, "a.yaml: unknown key 'bsae'; allowed top-level keys: base, name"),
+])
+def test_base_errors_name_the_file_in_one_line(tmp_path, files, message):
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    with pytest.raises(DeixisError, match=re.escape(message)) as err:
+        load_experiment(tmp_path / "a.yaml")
+    assert "\n" not in str(err.value)
+
+
+def test_an_ablation_asked_for_by_name_is_pointed_to_its_path(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    hint = "it is an ablation: give its path, configs/ablations/amp-fr-fast.yaml"
+    with pytest.raises(DeixisError, match=re.escape(hint)):
+        load_experiment("amp-fr-fast")
 
 
 def test_bundled_experiments_match_the_paper():
@@ -16,6 +97,7 @@ def test_bundled_experiments_match_the_paper():
     wr = load_experiment("dm16-wr")
     assert (wr.sim.w_imitation, wr.sim.w_task, wr.data.selection) == (0.7, 0.3, "dm16")
     amp = load_experiment("amp_fr")  # underscore spelling works too
+    assert amp.name == "amp-fr"
     assert amp.uses_amp and (amp.sim.w_imitation, amp.sim.w_task) == (0.5, 0.5) and amp.data.selection == "amp_fr"
     assert amp.amp.hidden == [1024, 512] and amp.amp.gradient_penalty == 10.0
     dm32 = load_experiment("dm32")
@@ -73,29 +155,12 @@ def test_the_context_experiment_trains_among_distractors_from_rest_over_the_fron
     assert sim.w_tracking == 0.25  # DeepMimic's imitation reward on the clips' own targets (docs/design.md D29)
 
 
-def test_train_help_names_every_bundled_experiment(capsys):
+def test_train_help_names_every_bundled_experiment_and_alias(capsys):
     from deixis.cli import main
 
     with pytest.raises(SystemExit):
         main(["train", "--help"])
     text = " ".join(capsys.readouterr().out.split()).replace("- ", "-")  # argparse may wrap after a hyphen
-    for name in experiment_names():
+    for name in [*experiment_names(), *ALIASES]:
         assert name in text
-
-
-def test_amp_fr_coarse_is_amp_fr_on_the_coarser_step_with_unclamped_damping():
-    base, coarse = load_experiment("amp-fr").to_dict(), load_experiment("amp-fr-coarse").to_dict()
-    differ = {k for k, v in base["sim"].items() if coarse["sim"][k] != v}
-    assert differ == {"timestep", "substeps", "pd_unclamped_damping"}
-    assert coarse["sim"]["timestep"] * coarse["sim"]["substeps"] == pytest.approx(1 / 30)
-    assert coarse["sim"]["pd_unclamped_damping"] == 0.5
-    assert {k: v for k, v in coarse.items() if k not in ("name", "description", "sim")} == \
-        {k: v for k, v in base.items() if k not in ("name", "description", "sim")}
-
-
-def test_amp_fr_fast_is_amp_fr_coarse_with_a_smaller_discriminator_and_fewer_ppo_epochs():
-    coarse, fast = load_experiment("amp-fr-coarse").to_dict(), load_experiment("amp-fr-fast").to_dict()
-    changed = {(section, k) for section in ("data", "sim", "ppo", "amp", "train")
-               for k, v in coarse[section].items() if fast[section][k] != v}
-    assert changed == {("ppo", "epochs"), ("amp", "hidden")}
-    assert fast["ppo"]["epochs"] == 3 and fast["amp"]["hidden"] == [512, 256]
+    assert "configs/ablations" in text

@@ -48,12 +48,3 @@ def test_bad_eye_weights_are_refused_in_one_line(weights):
     with pytest.raises(DeixisError, match=re.escape("sim.observer_eye_weights must be a list of weights in [0, 1]")) as err:
         SimConfig.from_dict({"observer_eye_weights": weights})
     assert "\n" not in str(err.value)
-
-
-def test_context_observers_is_context_track_plus_the_weights():
-    from deixis.experiments import load_experiment
-
-    a, b = load_experiment("context-observers"), load_experiment("context-track")
-    assert a.sim.observer_eye_weights == (0.25, 0.5, 0.75) and b.sim.observer_eye_weights == ()
-    assert b.sim.with_updates(observer_eye_weights=(0.25, 0.5, 0.75)) == a.sim
-    assert (a.ppo, a.amp, a.data, a.train) == (b.ppo, b.amp, b.data, b.train)

@@ -77,13 +77,10 @@ def test_heldout_guard_knows_a_trained_space():
     assert heldout_status(Meta, episodes).per_episode == [IN_REGION, NEVER_SEEN]
 
 
-def test_the_anywhere_experiments_check_on_val360_and_refuse_a_test_split(tmp_path):
-    for name in ("anywhere-eye", "anywhere-forearm"):
-        exp = load_experiment(name)
-        assert exp.train.eval_split == "val360" and exp.data.selection == "anywhere"
-        assert exp.sim.target_source == "space" and exp.sim.hand == "side"
-    assert load_experiment("anywhere-eye").sim.pointing_rule == "eye_fingertip"
-    assert load_experiment("anywhere-forearm").sim.pointing_rule == "forearm"
+def test_the_anywhere_experiment_checks_on_val360_and_a_test_split_is_refused(tmp_path):
+    exp = load_experiment("anywhere")
+    assert exp.train.eval_split == "val360" and exp.data.selection == "anywhere"
+    assert (exp.sim.target_source, exp.sim.hand, exp.sim.pointing_rule) == ("space", "side", "eye_fingertip")
     bad = tmp_path / "bad.yaml"
     bad.write_text("train:\n  eval_split: test360\n")
     with pytest.raises(DeixisError, match="test split"):

@@ -9,7 +9,6 @@ import pytest
 
 from deixis.body import HANDS, Pose, humanoid
 from deixis.errors import DeixisError
-from deixis.experiments import load_experiment
 from deixis.observer import object_angles, reading_ray
 from deixis.sim import PointingVecEnv, SimConfig
 from deixis.sim import rewards as rw
@@ -119,30 +118,3 @@ def test_bad_precision_values_are_refused_in_one_line(changes, message):
     with pytest.raises(DeixisError, match=re.escape(message)) as err:
         SimConfig.from_dict(changes)
     assert "\n" not in str(err.value)
-
-
-@pytest.mark.parametrize("precise, base, ray, weight", [
-    ("anywhere-precise", "anywhere-eye", "rule", 0.3),
-    ("amp-fr-precise", "amp-fr", "rule", 0.3),
-    ("context-precise", "context-plain", "observer", 0.25),
-])
-def test_the_precise_experiments_are_their_base_plus_the_precision_term(precise, base, ray, weight):
-    a, b = load_experiment(precise), load_experiment(base)
-    assert (a.sim.w_precision, a.sim.precision_sd_deg, a.sim.precision_ray) == (weight, 10.0, ray)
-    assert a.sim.with_updates(w_precision=0.0, precision_ray="rule") == b.sim
-    assert (a.ppo, a.amp, a.data) == (b.ppo, b.amp, b.data)
-    assert a.train.eval_split == b.train.eval_split
-
-
-@pytest.mark.parametrize("aim, precise", [("anywhere-aim", "anywhere-precise"), ("amp-fr-aim", "amp-fr-precise"),
-                                         ("context-aim", "context-precise")])
-def test_the_aim_experiments_are_their_precise_ones_observing_their_aim(aim, precise):
-    a, b = load_experiment(aim), load_experiment(precise)
-    assert a.sim.observe_aim and not b.sim.observe_aim
-    assert a.sim.with_updates(observe_aim=False) == b.sim and (a.ppo, a.amp, a.data) == (b.ppo, b.amp, b.data)
-
-
-@pytest.mark.parametrize("bundled, run", [("context", "context-track"), ("anywhere", "anywhere-aim")])
-def test_a_bundled_experiment_is_the_run_it_came_from_but_for_its_name(bundled, run):
-    a, b = load_experiment(bundled), load_experiment(run)
-    assert (a.sim, a.ppo, a.amp, a.data, a.train) == (b.sim, b.ppo, b.amp, b.data, b.train)

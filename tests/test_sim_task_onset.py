@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from deixis.errors import DeixisError
-from deixis.experiments import load_experiment
 from deixis.sim import PointingVecEnv, SimConfig
 from deixis.sim.demo_clips import pointing_clip
 
@@ -96,25 +95,3 @@ def test_bad_onsets_are_refused_in_one_line(value, message):
     with pytest.raises(DeixisError, match=re.escape(message)) as err:
         SimConfig.from_dict({"task_onset_s": value})
     assert "\n" not in str(err.value)
-
-
-@pytest.mark.parametrize("timed, base, onset, more", [
-    ("anywhere-timed", "anywhere-aim", 0.7, {}),
-    ("context-timed", "context-precise", 0.5, {"observe_aim": False}),
-])
-def test_the_timed_experiments_are_their_base_plus_the_onset(timed, base, onset, more):
-    a, b = load_experiment(timed), load_experiment(base)
-    assert a.sim.task_onset_s == onset and b.sim.task_onset_s == 0.0
-    assert a.sim.with_updates(task_onset_s=0.0, **more) == b.sim
-    assert (a.ppo, a.amp, a.data, a.train) == (b.ppo, b.amp, b.data, b.train)
-
-
-@pytest.mark.parametrize("variant, base, changes", [
-    ("context-hold", "context-timed", {"amp_episode_seconds": 3.0, "w_task": 0.35, "w_legibility": 0.15}),
-    ("context-smooth", "context-hold", {"amp_frames": 4}),
-])
-def test_the_context_variants_are_their_base_plus_exactly_their_changes(variant, base, changes):
-    a, b = load_experiment(variant), load_experiment(base)
-    assert all(getattr(b.sim, key) != value for key, value in changes.items())
-    assert b.sim.with_updates(**changes) == a.sim
-    assert (a.ppo, a.amp, a.data, a.train) == (b.ppo, b.amp, b.data, b.train)

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from deixis.errors import DeixisError
-from deixis.experiments import load_experiment
 from deixis.sim import PointingVecEnv, SimConfig
 from deixis.sim.demo_clips import pointing_clip
 
@@ -76,21 +75,6 @@ def test_bad_tracking_weights_are_refused_in_one_line(sim, message):
     with pytest.raises(DeixisError, match=re.escape(message)) as err:
         SimConfig.from_dict(sim)
     assert "\n" not in str(err.value)
-
-
-@pytest.mark.parametrize("variant, base", [("context-track", "context-timed"), ("anywhere-track", "anywhere-aim")])
-def test_the_tracking_experiments_are_their_base_plus_the_term(variant, base):
-    a, b = load_experiment(variant), load_experiment(base)
-    assert a.sim.w_tracking == W_TRACKING and b.sim.w_tracking == 0.0
-    assert b.sim.with_updates(w_tracking=W_TRACKING) == a.sim
-    assert (a.ppo, a.amp, a.data, a.train) == (b.ppo, b.amp, b.data, b.train)
-
-
-def test_anywhere_track_exact_is_anywhere_track_with_its_clip_targets_unjittered():
-    a, b = load_experiment("anywhere-track-exact"), load_experiment("anywhere-track")
-    assert a.sim.target_jitter == 0.0 and b.sim.target_jitter > 0
-    assert b.sim.with_updates(target_jitter=0.0) == a.sim
-    assert (a.ppo, a.amp, a.data, a.train) == (b.ppo, b.amp, b.data, b.train)
 
 
 def test_an_amp_run_with_the_term_trains_through_its_periodic_check(tmp_path):

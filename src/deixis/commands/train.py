@@ -6,13 +6,15 @@ import argparse
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from deixis.experiments import experiment_names
+    from deixis.experiments import ALIASES, experiment_names
 
+    aliases = ", ".join(f"{a} = {b}" for a, b in ALIASES.items())
     p = sub.add_parser("train", help="train a pointing policy (PPO, DeepMimic or AMP) for an experiment",
-                       description=f"Train a policy for an experiment: a bundled name ({', '.join(experiment_names())}"
-                                   ") or a YAML file. Writes checkpoint.pt, policy.pt, tb/ (TensorBoard) and "
-                                   "summary.json into --out, and policy_best.pt: the policy of the best check on the held-out "
-                                   "split. Ctrl-C saves; --resume continues.")
+                       description=f"Train a policy for an experiment: a bundled name ({', '.join(experiment_names())};"
+                                   f" {aliases}) or a YAML file (the ablations: configs/ablations/NAME.yaml). Writes "
+                                   "checkpoint.pt, policy.pt, tb/ (TensorBoard) and summary.json into --out, and "
+                                   "policy_best.pt: the policy of the best check on the held-out split. Ctrl-C saves; "
+                                   "--resume continues.")
     p.add_argument("config", metavar="CONFIG", help="experiment name or YAML path")
     p.add_argument("--out", default=None, help="output folder (default: runs/<experiment name>)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")

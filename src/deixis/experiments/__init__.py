@@ -4,7 +4,11 @@ An experiment has five sections; every key is optional and defaults to the datac
 ``data`` (``DataConfig``: which reference clips), ``sim`` (``deixis.sim.SimConfig``), ``ppo``
 (``deixis.rl.ppo.PPOConfig``), ``amp`` (``deixis.rl.amp.AMPConfig``, used in sim mode ``amp``) and ``train``
 (``TrainConfig``: envs, rollout length, sample budget, checkpoints, seed). ``load_experiment("dm32")`` reads a
-bundled file; a path to any YAML file works too. Errors name the file, the bad key and what is allowed.
+bundled file; a path to any YAML file works too (the ablations in the repository's ``configs/ablations/``).
+
+A file may start from another with ``base:`` (a bundled name, or a YAML path relative to the file): the base's
+sections are deep-merged under the file's own (a list replaces a list), and only ``name`` and ``description`` are
+not inherited (the name defaults to the file's). Errors name the file, the bad key and what is allowed.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from deixis.sim.config import SimConfig
 
 CLIP_SOURCES = ("dataset", "demo")
 SECTIONS = ("name", "description", "data", "sim", "ppo", "amp", "train")
+ALIASES = {"context-track": "context", "anywhere-aim": "anywhere"}  # the runs the bundled policies came from
 
 
 @dataclass
@@ -90,7 +95,8 @@ class Experiment:
             raise DeixisError(f"{where}: an experiment must be a mapping with keys {list(SECTIONS)}")
         unknown = sorted(set(d) - set(SECTIONS))
         if unknown:
-            raise DeixisError(f"{where}: unknown key {unknown[0]!r}; allowed top-level keys: {', '.join(SECTIONS)}")
+            raise DeixisError(f"{where}: unknown key {unknown[0]!r}; allowed top-level keys: base, "
+                              f"{', '.join(SECTIONS)}")
         for key in ("name", "description"):
             if key in d and not isinstance(d[key], str):
                 raise DeixisError(f"{where}: {key} must be a string, got {d[key]!r}")
@@ -186,36 +192,84 @@ def _yaml_problem(err: yaml.YAMLError) -> str:
 
 
 def experiment_names() -> list[str]:
-    """The bundled experiments, by name."""
+    """The bundled experiments, by name (aliases, ``ALIASES``, not included)."""
     return sorted(p.name[:-5] for p in resources.files(__name__).iterdir() if p.name.endswith(".yaml"))
+
+
+@dataclass(frozen=True)
+class _Source:
+    """One experiment file: how errors call it, the name it gives, and its text's location."""
+    where: str
+    name: str
+    path: Path
+
+
+def _source(name_or_path: str | Path, folder: Path | None = None, where: str = "") -> _Source:
+    """A bundled name (``_`` and ``-`` alike, aliases too) or a YAML path (relative to ``folder`` if given)."""
+    text_name = str(name_or_path)
+    path = Path(text_name)
+    if path.suffix in (".yaml", ".yml") or (folder is None and path.exists()):
+        path = folder / path if folder is not None else path
+        if not path.is_file():
+            raise DeixisError(f"{where}experiment file {path} does not exist")
+        return _Source(str(path), path.stem, path)
+    key = text_name.lower().replace("_", "-")
+    file = ALIASES.get(key, key)
+    if file not in experiment_names():
+        hint = Path("configs", "ablations", f"{key}.yaml")
+        raise DeixisError(f"{where}unknown experiment {text_name!r}; " + (
+            f"it is an ablation: give its path, {hint}" if hint.is_file() else
+            f"bundled: {', '.join(experiment_names())} (or give a path to a YAML file)"))
+    return _Source(f"experiment {key}", key, Path(str(resources.files(__name__).joinpath(f"{file}.yaml"))))
+
+
+def _read(source: _Source) -> Any:
+    try:
+        text = source.path.read_text()
+    except (OSError, UnicodeDecodeError) as err:
+        raise FormatError(source.where, f"cannot be read as a YAML text file "
+                                        f"({getattr(err, 'strerror', None) or err})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise FormatError(source.where, _yaml_problem(err)) from None
+
+
+def _merged(base: dict, over: dict) -> dict:
+    """``over`` deep-merged onto ``base``: mappings merge key by key, anything else replaces."""
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = _merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def _resolved(source: _Source, chain: tuple[_Source, ...] = ()) -> dict:
+    """The file's mapping with its ``base:`` chain merged in; every base is checked as an experiment of its own."""
+    if any(s.path.resolve() == source.path.resolve() for s in chain):
+        names = " -> ".join(s.name for s in (*chain, source))
+        raise DeixisError(f"{chain[0].where}: base cycle {names}; remove one of these base: keys")
+    d = _read(source)
+    if not isinstance(d, dict) or "base" not in d:
+        return d
+    d = dict(d)
+    base_name = d.pop("base")
+    if not isinstance(base_name, str) or not base_name:
+        raise DeixisError(f"{source.where}: base must be a bundled experiment's name or a YAML path relative to "
+                          f"this file, got {base_name!r}")
+    base = _source(base_name, source.path.parent, f"{source.where}: base: ")
+    base_dict = _resolved(base, (*chain, source))
+    Experiment.from_dict(base_dict, base.where)  # a bad base is named as itself, not as this file
+    inherited = {k: v for k, v in base_dict.items() if k not in ("name", "description")}
+    return _merged(inherited, d)
 
 
 def load_experiment(name_or_path: str | Path) -> Experiment:
     """A bundled experiment by name (``dm32``, ``amp-fr``; ``_`` and ``-`` alike) or a YAML file by path."""
-    text_name = str(name_or_path)
-    path = Path(text_name)
-    if path.suffix in (".yaml", ".yml") or path.exists():
-        if not path.is_file():
-            raise DeixisError(f"experiment file {path} does not exist")
-        try:
-            where, text = str(path), path.read_text()
-        except (OSError, UnicodeDecodeError) as err:
-            raise FormatError(path, f"cannot be read as a YAML text file ({getattr(err, 'strerror', None) or err})") from None
-    else:
-        key = text_name.lower().replace("_", "-")
-        if key not in experiment_names():
-            raise DeixisError(f"unknown experiment {text_name!r}; bundled: {', '.join(experiment_names())} "
-                              "(or give a path to a YAML file)")
-        where = f"experiment {key}"
-        text = resources.files(__name__).joinpath(f"{key}.yaml").read_text()
-    try:
-        d = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise FormatError(where, _yaml_problem(err)) from None
-    exp = Experiment.from_dict(d, where)
+    source = _source(name_or_path)
+    exp = Experiment.from_dict(_resolved(source), source.where)
     if exp.name == "unnamed":
-        exp.name = path.stem if path.suffix else text_name
+        exp.name = source.name
     return exp
 
 
-__all__ = ["CLIP_SOURCES", "DataConfig", "Experiment", "TrainConfig", "experiment_names", "load_experiment"]
+__all__ = ["ALIASES", "CLIP_SOURCES", "DataConfig", "Experiment", "TrainConfig", "experiment_names", "load_experiment"]

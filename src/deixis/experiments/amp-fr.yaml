@@ -1,7 +1,4 @@
-# AMP-fr (paper, section IV): Adversarial Motion Priors on front-target clips cut to the raising phase, with the
-# pointing task reward; style (w_I, via the discriminator) and task (w_G) weighted 0.5 / 0.5 as in AMP.
-# No phase input: the discriminator judges motion, not timing. Episodes last 2 s (RSI into a raise, then hold).
-name: amp-fr
+# AMP-fr (paper, section IV): AMP style on front clips cut to the raise, plus the pointing task reward, 0.5 / 0.5.
 description: AMP on front clips (raising phase) with the pointing task reward (0.5 / 0.5)
 data:
   source: dataset
@@ -37,9 +34,7 @@ amp:
   steps_per_iteration: 8
   replay_size: 100_000
   replay_fraction: 0.5
-  # Instance noise of 2 cm / 0.02 rad (0.2 per s on velocities): without it D tells plain PD tracking of the
-  # references from them at 95.5% on held-out clips (74% with it; benchmarks/amp_discriminator_pd.py).
-  input_noise: 0.02
+  input_noise: 0.02  # without it D tells plain PD tracking from the clips (benchmarks/amp_discriminator_pd.py)
 train:
   num_envs: 64
   steps_per_iteration: 64

@@ -1,6 +1,4 @@
-# DM-32 (paper, section IV): DeepMimic imitation of 32 front-target movements. The target is an extra policy
-# input (every observation ends with the goal), and there is no task reward (w_G = 0).
-name: dm32
+# DM-32 (paper, section IV): DeepMimic imitation of 32 front clips; the target is a policy input, no task reward.
 description: DeepMimic on 32 front clips, target as input, no task reward
 data:
   source: dataset
@@ -16,7 +14,7 @@ ppo:
   actor_hidden: [512, 256]
   critic_hidden: [512, 256]
   activation: elu
-  init_std: 0.2  # 0.05 with Adam: every update moved the mean by a large fraction of a std (README)
+  init_std: 0.2  # 0.05 did not learn here: each update moved the mean by much of a std
   learn_std: false
   learning_rate: 1.0e-4
   gamma: 0.95

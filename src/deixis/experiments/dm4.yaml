@@ -1,34 +1,5 @@
-# DM-4 (paper, section IV): DeepMimic imitation of 4 front-target movements. The target is an extra policy
-# input (every observation ends with the goal), and there is no task reward (w_G = 0).
-name: dm4
+# DM-4 (paper, section IV): dm32 on 4 front clips.
+base: dm32
 description: DeepMimic on 4 front clips, target as input, no task reward
 data:
-  source: dataset
   selection: dm4
-sim:
-  mode: deepmimic
-  nthread: 0  # MuJoCo batch threads: 0 = all CPUs
-  w_imitation: 1.0
-  w_task: 0.0
-  rsi_probability: 0.9
-  target_source: clip
-ppo:
-  actor_hidden: [512, 256]
-  critic_hidden: [512, 256]
-  activation: elu
-  init_std: 0.2  # 0.05 with Adam: every update moved the mean by a large fraction of a std (README)
-  learn_std: false
-  learning_rate: 1.0e-4
-  gamma: 0.95
-  gae_lambda: 0.95
-  clip_ratio: 0.2
-  epochs: 5
-  minibatch_size: 512
-  action_bound_coef: 10.0
-train:
-  num_envs: 64
-  steps_per_iteration: 128
-  total_samples: 3_000_000
-  checkpoint_every: 10
-  eval_every: 25  # deterministic evaluation, logged (every 200k samples)
-  seed: 0

@@ -1,6 +1,4 @@
-# quick: a smoke run of the whole training pipeline in well under a minute (small networks, few samples).
-# It learns nothing useful; it checks that data, environment, PPO, checkpoints and the policy file work.
-name: quick
+# quick: a smoke run of the whole pipeline in under a minute; it learns nothing useful.
 description: smoke run (under a minute) on the dm4 clips
 data:
   source: dataset
