@@ -286,12 +286,6 @@ def _timed(motion: MotionClip, req: Request, rise: float, fps: float) -> tuple[i
     return best[1], best[2], best[3]
 
 
-def output_name(request: Request, fmt: str) -> str:
-    if fmt not in FORMATS:
-        raise DeixisError(f"--format must be one of {', '.join(FORMATS)}, got {fmt!r}")
-    return request.name + FORMATS[fmt]
-
-
 def write_all(results: list[Generated], paths: list[Path], progress: bool = False) -> None:
     """Write every motion atomically by its path's extension; if one write fails, remove those this call wrote."""
     from tqdm import tqdm

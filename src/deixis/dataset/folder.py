@@ -173,9 +173,6 @@ class Dataset:
     def task(self, name: str) -> str:
         return self.take_entry(name).task
 
-    def take_path(self, name: str) -> Path:
-        return self.root / self.take_entry(name).file
-
     def load_take(self, name: str) -> MotionClip:
         """The take's motion with the index's targets, speech and movement segments attached."""
         from deixis.motion.npz import read_npz

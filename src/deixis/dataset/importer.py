@@ -68,10 +68,6 @@ def _number(path: Path, line: int, row: dict[str, str], key: str) -> float:
     return value
 
 
-def read_targets(path: Path) -> dict[str, list[Target]]:
-    return {take: [t for _, t in rows] for take, rows in _read_targets(path).items()}
-
-
 def _read_targets(path: Path, lab: tuple[np.ndarray, float | None] | None = None) -> dict[str, list[tuple[int, Target]]]:
     """The targets per take, each with its line in the file. ``lab`` = (matrix, metres per unit or None to
     detect): the positions are in the lab frame and units of the marker takes, and are mapped to ours."""
@@ -99,10 +95,6 @@ def _read_targets(path: Path, lab: tuple[np.ndarray, float | None] | None = None
             raise FormatError(path, f"line {line}: duplicate target id {tid!r} in take {take!r}")
         out.setdefault(take, []).append((line, Target(tid, p, onset)))
     return out
-
-
-def read_transcript(path: Path) -> dict[str, list[SpeechEvent]]:
-    return {take: [e for _, e in rows] for take, rows in _read_transcript(path).items()}
 
 
 def _read_transcript(path: Path) -> dict[str, list[tuple[int, SpeechEvent]]]:

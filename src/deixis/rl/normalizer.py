@@ -7,7 +7,6 @@ arrive does not matter beyond rounding; normalised values are clipped to +-``cli
 from __future__ import annotations
 
 import numpy as np
-import torch
 
 
 class RunningNormalizer:
@@ -35,12 +34,6 @@ class RunningNormalizer:
     def normalize(self, x: np.ndarray) -> np.ndarray:
         std = np.sqrt(self.var + self.eps)
         return np.clip((np.asarray(x) - self.mean) / std, -self.clip, self.clip).astype(np.float32)
-
-    def normalize_torch(self, x: torch.Tensor) -> torch.Tensor:
-        """Differentiable version (the AMP gradient penalty is taken on normalised inputs)."""
-        mean = torch.as_tensor(self.mean, dtype=x.dtype)
-        std = torch.as_tensor(np.sqrt(self.var + self.eps), dtype=x.dtype)
-        return torch.clamp((x - mean) / std, -self.clip, self.clip)
 
     def state_dict(self) -> dict:
         return {"mean": self.mean.copy(), "var": self.var.copy(), "count": self.count, "clip": self.clip, "eps": self.eps}
