@@ -46,9 +46,10 @@ def main() -> None:
     from deixis.fileio import write_text_atomic
     from deixis.evaluation.metrics import curve_metrics
     from deixis.evaluation.protocol import (CONTROL_HZ, heldout_episodes, policy_rule, reference_reward_curves,
-                                            robust_stats, rollout_from_rest)
+                                            rollout_from_rest)
     from deixis.pointing import RULES, pointing_reward
     from deixis.rl.policy import load_policy
+    from deixis.stats import robust_stats
 
     dt = 1.0 / CONTROL_HZ
     h = humanoid()

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from deixis.pointing import QUADRANTS, RULES
+from deixis.stats import mean_sd
 
 TABLES_FORMAT = "deixis-analysis-tables"
 TABLES_VERSION = 1
@@ -47,10 +48,8 @@ TASK = "single"
 
 
 def summary(values: list[float]) -> dict[str, float | int | None]:
-    """mean, sample sd (ddof=1) and n; None where undefined (no values, or one value for sd)."""
-    x = np.asarray([v for v in values if v is not None and np.isfinite(v)], float)
-    return {"mean": float(x.mean()) if len(x) else None, "sd": float(x.std(ddof=1)) if len(x) > 1 else None,
-            "n": int(len(x))}
+    """``deixis.stats.mean_sd`` of the values that are there (not None, finite)."""
+    return mean_sd([v for v in values if v is not None and np.isfinite(v)])
 
 
 def build_tables(analysis) -> dict[str, Any]:
@@ -132,7 +131,7 @@ def table2_rows(data: dict[str, Any]) -> list[dict[str, Any]]:
 def _pm(s: dict[str, Any], digits: int) -> str:
     if s.get("mean") is None:
         return "—"
-    sd = "—" if s.get("sd") is None else f"{s['sd']:.{digits}f}"
+    sd = "—" if s.get("sd") is None or s.get("n", 2) < 2 else f"{s['sd']:.{digits}f}"  # no sd of one value
     return f"{s['mean']:.{digits}f} ± {sd}"
 
 

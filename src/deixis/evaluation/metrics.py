@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from deixis.stats import mean_sd
+
 PRECISION_KEYS = ("r_max", "r_min", "r_mean")
 SMOOTHNESS_KEYS = ("vel_r", "acc_r", "jerk_r")
 METRIC_KEYS = PRECISION_KEYS + SMOOTHNESS_KEYS
@@ -22,12 +24,6 @@ def curve_metrics(rewards: np.ndarray, dt: float) -> dict[str, float]:
 
 
 def summarize(per_episode: list[dict[str, float]], keys: tuple[str, ...] = METRIC_KEYS) -> dict[str, dict[str, float]]:
-    """Mean and sample standard deviation (ddof=1, as papers report) of each metric over episodes."""
-    out: dict[str, dict[str, float]] = {}
-    for key in keys:
-        values = np.array([ep[key] for ep in per_episode if key in ep], dtype=float)
-        if len(values) == 0:
-            continue
-        sd = float(values.std(ddof=1)) if len(values) > 1 else 0.0
-        out[key] = {"mean": float(values.mean()), "sd": sd, "n": int(len(values))}
-    return out
+    """``deixis.stats.mean_sd`` of each metric over the episodes that have it."""
+    values = {key: [ep[key] for ep in per_episode if key in ep] for key in keys}
+    return {key: mean_sd(v) for key, v in values.items() if v}

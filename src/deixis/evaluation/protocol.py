@@ -19,6 +19,7 @@ from deixis.pointing import (QUADRANTS, RULES, pointing_angle, pointing_reward, 
                              rule_label)
 from deixis.sim import SimConfig
 from deixis.sim.goals import in_space
+from deixis.stats import mean_sd, robust_stats
 
 HORIZONS = ("peak", "full")
 DEFAULT_HORIZON = "peak"
@@ -220,9 +221,7 @@ def reference_angles(ep: EvalEpisode, n: int, dt: float, rule: str = "forearm") 
 def _summary(per_episode: list[dict[str, float]]) -> dict[str, dict[str, float]]:
     out = summarize(per_episode)
     out.update(summarize(per_episode, ("imitation_error_m", "imitation_error_aligned_m")))
-    falls = np.array([ep["fell"] for ep in per_episode])
-    out["fall_rate"] = {"mean": float(falls.mean()), "sd": float(falls.std(ddof=1)) if len(falls) > 1 else 0.0,
-                        "n": int(len(falls))}
+    out["fall_rate"] = mean_sd([ep["fell"] for ep in per_episode])
     return out
 
 
@@ -396,13 +395,6 @@ SPACE_METRICS = ("angle_deg", "angle_forearm_deg", "angle_eye_fingertip_deg", "r
                  "style_distance_m", "style_distance_aligned_m", "fall_rate")
 _SOURCE = {"style_distance_m": "imitation_error_m", "style_distance_aligned_m": "imitation_error_aligned_m",
            "fall_rate": "fell"}
-
-
-def robust_stats(values) -> dict[str, float]:
-    """mean, sd (ddof=1), median, p90 and n of some values."""
-    v = np.asarray(values, float)
-    return {"mean": float(v.mean()), "sd": float(v.std(ddof=1)) if len(v) > 1 else 0.0,
-            "median": float(np.median(v)), "p90": float(np.percentile(v, 90)), "n": int(len(v))}
 
 
 def spans_space(episodes: list[EvalEpisode]) -> bool:
