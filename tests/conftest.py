@@ -8,19 +8,32 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 def pytest_configure(config):
     # Tests never read or write the user's dataset cache: the default dataset, if a test asks for it,
-    # is generated into a private cache for this session.
+    # is copied from the shipped one into a private cache for this session.
     os.environ.pop("DEIXIS_DATA", None)
     os.environ["XDG_CACHE_HOME"] = tempfile.mkdtemp(prefix="deixis-test-cache-")
 
 
 @pytest.fixture(scope="session")
 def synthetic_dataset(tmp_path_factory):
-    """The seed-0 synthetic dataset, generated once per session. Tests must not modify it (copy it first)."""
+    """A copy of the shipped seed-0 synthetic dataset (what ``deixis`` opens by default), made once per session
+    so that no test can write into the package. Tests must not modify it (copy it first)."""
+    import shutil
+
     from deixis.dataset import Dataset
+    from deixis.default_data import shipped_dataset_path
+
+    root = tmp_path_factory.getbasetemp() / "shipped-seed0"
+    if not (root / "dataset.json").is_file():
+        shutil.copytree(shipped_dataset_path(), root)
+    return Dataset.open(root)
+
+
+@pytest.fixture(scope="session")
+def generated_dataset(tmp_path_factory):
+    """The seed-0 synthetic dataset as the generator makes it on this machine (slow: for the generator's tests)."""
     from deixis.synth import generate_dataset
 
-    root = tmp_path_factory.getbasetemp() / "synthetic-seed0"
-    return Dataset.open(root) if (root / "dataset.json").is_file() else generate_dataset(root, seed=0, progress=False)
+    return generate_dataset(tmp_path_factory.getbasetemp() / "generated-seed0", seed=0, progress=False)
 
 
 @pytest.fixture(scope="session")

@@ -212,19 +212,13 @@ def test_bundled_policies_say_what_they_were_checked_on():
     assert load_policy("anywhere").meta["training"]["eval_split"] == "val360"
 
 
-def test_default_dataset_is_the_shipped_copy_everywhere(tmp_path, monkeypatch, capsys, synthetic_dataset):
-    import torch
-
+def test_default_dataset_is_the_shipped_copy_everywhere(tmp_path, monkeypatch, capsys):
     from deixis.dataset import Dataset
     from deixis.default_data import default_dataset, shipped_dataset_path
-    from deixis.provenance import cpu_model
 
     shipped = Dataset.open(shipped_dataset_path())
     recorded = shipped.info["shipped"]
-    assert shipped.content_hash() == recorded["content_hash"]
-    if recorded["made_on"] == f"{cpu_model()}, torch kernels {torch.backends.cpu.get_cpu_capability()}":
-        assert synthetic_dataset.content_hash() == recorded["content_hash"]  # the generator made it, here
-    assert len(synthetic_dataset.movements()) == len(shipped.movements()) == 122
+    assert shipped.content_hash() == recorded["content_hash"] and len(shipped.movements()) == 122
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     first = default_dataset()

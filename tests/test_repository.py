@@ -1,29 +1,29 @@
-"""The repository stands on its own: no file in it refers to a document outside it."""
+"""The repository stands on its own: every file or link its documents name is in it."""
 
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-# Spelled in pieces so that this file does not match itself.
-OUTSIDE = ("DESIGN" + ".md", "../" + "shared", "paper" + ".tex")
-TEXT_SUFFIXES = {".py", ".md", ".toml", ".yaml", ".yml", ".xml", ".txt", ".cfg", ".sh", ""}
+DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+LINK = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")  # a Markdown link's target, less its anchor
+# A repository path in backticks, e.g. `benchmarks/results/x.json` or `tools/refresh_readme_tables.py:42`.
+PATH = re.compile(r"`((?:src|tests|benchmarks|tools|docs|configs|\.ci)/[^`\s*{}<>]+?)`")
 
 
-def repository_text_files():
-    for folder in ("src", "tests", "benchmarks", "tools", "docs", ".ci"):
-        for path in (ROOT / folder).rglob("*"):
-            if path.is_file() and path.suffix in TEXT_SUFFIXES and "egg-info" not in str(path) \
-                    and "__pycache__" not in path.parts:
-                yield path
-    for name in ("README.md", "pyproject.toml", "Makefile"):
-        yield ROOT / name
-
-
-def test_nothing_points_outside_the_repository():
-    offenders = []
-    for path in repository_text_files():
-        text = path.read_text(errors="replace")
-        offenders += [f"{path.relative_to(ROOT)}: {word}" for word in OUTSIDE if word in text]
-    assert not offenders, offenders
+def test_every_link_and_path_in_the_documents_is_a_file_of_the_repository():
+    missing = []
+    for doc in DOCUMENTS:
+        text = doc.read_text()
+        for target in LINK.findall(text):
+            if re.match(r"[a-z]+:", target):  # https:, mailto:
+                continue
+            path = (doc.parent / target).resolve()
+            if not path.exists() or not path.is_relative_to(ROOT):
+                missing.append(f"{doc.name}: link {target}")
+        for named in PATH.findall(text):
+            if not (ROOT / named.rstrip(".,;").split(":")[0]).exists():
+                missing.append(f"{doc.name}: {named}")
+    assert not missing, missing
 
 
 def test_design_document_exists_and_names_its_sections():

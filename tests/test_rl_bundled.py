@@ -1,8 +1,10 @@
-"""The trained policies shipped in the package load without the trainer and act."""
+"""The trained policies shipped in the package load without the trainer and point: from rest, toward held-out
+targets, each raises the pointing reward well above where it started (zero actions leave it where it was)."""
 
 import numpy as np
 import pytest
 
+from deixis.evaluation.protocol import heldout_episodes, rollout_from_rest
 from deixis.rl.policy import bundled_policies, load_policy
 
 
@@ -10,12 +12,18 @@ def test_priority_policies_are_bundled():
     assert {"dm32", "amp-fr"} <= set(bundled_policies())
 
 
+@pytest.fixture(scope="module")
+def episodes(synthetic_dataset):
+    return heldout_episodes(synthetic_dataset, "val")[:2]
+
+
 @pytest.mark.parametrize("name", bundled_policies())
-def test_bundled_policy_loads_and_acts(name):
+def test_bundled_policy_loads_and_points_from_rest(name, episodes):
     policy = load_policy(name)
     assert policy.name == name
-    obs = np.zeros((3, policy.obs_size))
-    actions = policy.act(obs)
-    assert actions.shape == (3, 28) and np.all(np.abs(actions) <= 1.0)
     assert policy.meta["samples"] > 0 and len(policy.meta["train_targets"]) > 0
     assert ("phase" in policy.obs_layout) == (policy.sim_config["mode"] == "deepmimic")
+    roll = rollout_from_rest(policy, np.stack([e.target for e in episodes]), [e.hand for e in episodes],
+                             np.array([e.duration for e in episodes]), np.full(len(episodes), 45))
+    gain = np.nanmax(roll.rewards, axis=1) - roll.rewards[:, 0]  # 1.5 s from rest
+    assert not roll.fell.any() and gain.min() > 0.03 and gain.mean() > 0.1, gain

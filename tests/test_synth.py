@@ -10,7 +10,6 @@ from deixis.body import humanoid, wrist_positions
 from deixis.dataset import Dataset, MovementRef
 from deixis.errors import DeixisError, FormatError
 from deixis.pointing import eye_ray_angle, pose_pointing_angle, quadrant
-from deixis.synth import generate_dataset
 from deixis.synth.kinematics import hand_stats
 from deixis.synth.table2 import TABLE_II
 from deixis.synth.targets import QUADRANT_COUNTS
@@ -108,9 +107,22 @@ def _digest(root):
     return h.hexdigest()
 
 
-def test_same_seed_same_bytes(ds, tmp_path):
-    again = generate_dataset(tmp_path / "again", seed=0, progress=False)
-    assert _digest(again.root) == _digest(ds.root)
+@pytest.mark.slow
+def test_the_generator_makes_the_shipped_copy(ds, generated_dataset):
+    """Bit for bit on the machine type that made the shipped copy; elsewhere (the generator's last bits differ
+    between CPU types) the same takes, movements, targets, hands and selections."""
+    import torch
+
+    from deixis.provenance import cpu_model
+
+    shipped, made = ds.info["shipped"], generated_dataset
+    if shipped["made_on"] == f"{cpu_model()}, torch kernels {torch.backends.cpu.get_cpu_capability()}":
+        assert made.content_hash() == shipped["content_hash"]
+    assert made.movements() == ds.movements() and sorted(made.selections) == sorted(ds.selections)
+    assert all(made.selection(name).refs == ds.selection(name).refs for name in ds.selections)
+    for ref in ds.movements():
+        assert made.movement(ref).hand == ds.movement(ref).hand
+        np.testing.assert_array_equal(made.movement_target(ref).position, ds.movement_target(ref).position)
     assert json.loads((ds.root / "ground_truth.json").read_text())["movements"][0]["hand"] in ("right", "left")
 
 
@@ -195,11 +207,13 @@ def test_overview_figure(ds, tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
 
 
-def test_cached_default_dataset_is_reused_or_regenerated(monkeypatch, tmp_path, ds):
+@pytest.mark.slow
+def test_cached_default_dataset_is_reused_or_regenerated(monkeypatch, tmp_path, generated_dataset):
     import shutil
 
     from deixis.default_data import default_dataset, default_dataset_path
 
+    ds = generated_dataset  # regenerated below: the same seed gives the same bytes
     monkeypatch.delenv("DEIXIS_DATA", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     # a package without the shipped copy generates the set (the shipped path: tests/test_provenance.py)
