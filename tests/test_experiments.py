@@ -58,7 +58,7 @@ def test_an_alias_is_its_bundled_experiment_under_the_name_it_was_trained_as():
 
 def test_a_base_merges_section_by_section_and_the_name_is_the_files(tmp_path):
     (tmp_path / "mid.yaml").write_text("base: dm32\ndescription: mid\nsim:\n  w_task: 0.2\nppo:\n  epochs: 3\n")
-    (tmp_path / "top.yaml").write_text("base: mid.yaml\nppo:\n  actor_hidden: [64]\n")
+    (tmp_path / "top.yaml").write_text("base: mid.yaml\nsim:\nppo:\n  actor_hidden: [64]\n")  # sim: empty
     top, dm32 = load_experiment(tmp_path / "top.yaml"), load_experiment("dm32")
     assert (top.name, top.description) == ("top", "")
     assert top.sim == dm32.sim.with_updates(w_task=0.2)

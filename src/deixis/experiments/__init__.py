@@ -236,10 +236,14 @@ def _read(source: _Source) -> Any:
 
 
 def _merged(base: dict, over: dict) -> dict:
-    """``over`` deep-merged onto ``base``: mappings merge key by key, anything else replaces."""
+    """``over`` deep-merged onto ``base``: mappings merge key by key, an empty section (``ppo:``) changes
+    nothing, anything else replaces."""
     out = dict(base)
     for key, value in over.items():
-        out[key] = _merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+        if isinstance(out.get(key), dict) and (value is None or isinstance(value, dict)):
+            out[key] = _merged(out[key], value or {})
+        else:
+            out[key] = value
     return out
 
 
