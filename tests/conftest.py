@@ -6,6 +6,14 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
+def pytest_collection_modifyitems(config, items):
+    # The README's table checks evaluate every bundled policy (minutes); that file stays as it is, so it is
+    # marked here. The other slow tests carry @pytest.mark.slow themselves (`pytest -m "not slow"` skips them).
+    for item in items:
+        if item.path.name == "test_readme_tables.py":
+            item.add_marker(pytest.mark.slow)
+
+
 def pytest_configure(config):
     # Tests never read or write the user's dataset cache: the default dataset, if a test asks for it,
     # is copied from the shipped one into a private cache for this session.

@@ -28,6 +28,7 @@ def vr(tmp_path_factory):
     return trials, ds, analyze_dataset(ds, progress=False)
 
 
+@pytest.mark.slow
 def test_trials_ending_on_the_hold_yield_their_movement(vr):
     trials, ds, an = vr
     found = [t for t in an.takes if len(t.movements) == 1]
@@ -199,6 +200,7 @@ def test_marker_roles_from_flags_yaml_and_defaults(tmp_path):
         resolve_roles(labels, parse_roles("finger=RFIN"))
 
 
+@pytest.mark.slow
 def test_cli_analyze_with_markers_flag(vr, tmp_path, capsys):
     from deixis.cli import main
 

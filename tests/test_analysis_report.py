@@ -72,6 +72,7 @@ def test_metrics_of_a_known_movement():
     assert m.speed_profile.shape == (101,) and m.precision_profile["forearm"].max() > 0.99
 
 
+@pytest.mark.slow
 def test_tables_count_single_target_movements(dataset):
     analysis = analyze_dataset(Dataset.open(dataset), progress=False)
     data = build_tables(analysis)
@@ -90,6 +91,7 @@ def test_tables_count_single_target_movements(dataset):
     assert c3d.apex["forearm"].angle_deg < 1.0 and "eye_fingertip" in c3d.apex
 
 
+@pytest.mark.slow
 def test_analyze_command_writes_everything_and_the_segments(dataset, tmp_path, capsys):
     out = tmp_path / "report"
     assert main(["analyze", str(dataset), "--out", str(out), "--write-back"]) == 0

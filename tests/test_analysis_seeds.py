@@ -9,6 +9,8 @@ from deixis.analysis.tables import PAPER_HANDS, PAPER_TARGET_COUNTS, build_table
 from deixis.analysis.validate import BOUNDARIES, compare_with_ground_truth
 from deixis.synth import generate_dataset
 
+pytestmark = pytest.mark.slow  # each seed generates a dataset and segments it
+
 TOL = 0.1  # s: the boundary tolerance, as deixis analyze --check counts it
 
 

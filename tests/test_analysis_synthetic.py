@@ -18,6 +18,7 @@ def synthetic(synthetic_dataset):
     return synthetic_dataset, analyze_dataset(synthetic_dataset, progress=False)
 
 
+@pytest.mark.slow
 def test_segmentation_matches_the_ground_truth(synthetic):
     ds, analysis = synthetic
     check = compare_with_ground_truth(analysis, ds.ground_truth())
@@ -67,6 +68,7 @@ def test_segments_are_written_back_and_selections_survive(synthetic, tmp_path):
     assert len(clip.movements) == 1 and clip.movements[0].target_id == clip.targets[0].id
 
 
+@pytest.mark.slow
 def test_segmentation_survives_mocap_noise(synthetic):
     # About 2 mm of white noise on each hand (arm joints jittered) and 1 cm of slow whole-body sway.
     from dataclasses import replace

@@ -57,6 +57,7 @@ def test_point_reports_the_precision_of_an_arm_raised_at_the_target(policies, ca
     assert "at least 0.3 m away" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_evaluate_writes_tables_and_figure_and_guards_held_out_targets(policies, synthetic_dataset, tmp_path, capsys):
     rest, raise_arm = policies
     out = tmp_path / "eval"
@@ -72,6 +73,7 @@ def test_evaluate_writes_tables_and_figure_and_guards_held_out_targets(policies,
     assert "--allow-train-targets" in capsys.readouterr().err and not (tmp_path / "g" / "results.json").exists()
 
 
+@pytest.mark.slow
 def test_two_policies_of_one_experiment_get_rows_of_their_own(policies, synthetic_dataset, tmp_path, capsys):
     rest, _ = policies
     copy = tmp_path / "rest-copy.pt"
@@ -86,6 +88,7 @@ def test_two_policies_of_one_experiment_get_rows_of_their_own(policies, syntheti
     assert "given more than once" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_render_writes_a_video_and_a_strip(policies, tmp_path):
     need_offscreen_gl()
     _, raise_arm = policies
@@ -152,6 +155,7 @@ def need_offscreen_gl() -> None:
         pytest.skip(f"no offscreen OpenGL: {err}")
 
 
+@pytest.mark.slow
 def test_render_without_a_policy_renders_the_default_under_its_rule(eye_rule_policy, tmp_path, monkeypatch, capsys):
     need_offscreen_gl()
     bundle(tmp_path / "bundled", monkeypatch, anywhere=eye_rule_policy)
@@ -163,6 +167,7 @@ def test_render_without_a_policy_renders_the_default_under_its_rule(eye_rule_pol
     assert "frames of dm32" in out and "eye-fingertip-target angle there" in out
 
 
+@pytest.mark.slow
 def test_demo_videos_show_the_front_and_the_back_target(eye_rule_policy, tmp_path, capsys):
     need_offscreen_gl()
     from deixis.commands import demo

@@ -25,6 +25,7 @@ def realistic_observations(policy, n=100, seed=0):
 
 
 @pytest.mark.parametrize("name", ["amp-fr", "dm4"])
+@pytest.mark.slow
 def test_onnxruntime_gives_torchs_actions(name, tmp_path):
     policy = load_policy(name)
     model, sidecar = export_onnx(policy, tmp_path / f"{name}.onnx")

@@ -288,6 +288,7 @@ def test_deepmimic_loop_is_optional_and_read_as_none(tmp_path, capsys):
     assert rc == 0 and "10 at 30 fps" in out
 
 
+@pytest.mark.slow
 def test_render_writes_the_strip_format_its_extension_names(tmp_path, capsys):
     pytest.importorskip("mujoco")
     try:
@@ -306,6 +307,7 @@ def test_render_writes_the_strip_format_its_extension_names(tmp_path, capsys):
 
 
 # ----- two commands writing the same dataset folder at once -----------------------------------------
+@pytest.mark.slow
 def test_two_imports_into_one_folder_at_once_the_second_refuses(tmp_path):
     """Both start while the folder is free; the lock makes the second see the first's dataset and refuse
     (the same code, ``staged_folder``, places ``data synth``'s output)."""

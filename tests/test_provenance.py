@@ -56,6 +56,7 @@ def tiny_dataset_experiment(root):
                   "checkpoint_every": 2, "eval_episodes": 2}})
 
 
+@pytest.mark.slow
 def test_policy_file_carries_the_training_record_and_info_prints_it(tmp_path, synthetic_dataset, capsys):
     exp = tiny_dataset_experiment(synthetic_dataset.root)
     clips = reference_clips(exp.data)
@@ -157,6 +158,7 @@ def test_heldout_status_per_target(synthetic_dataset):
     assert status.per_episode == [UNKNOWN] * 3 and "no training record" in status.label()
 
 
+@pytest.mark.slow
 def test_evaluation_tables_say_what_each_policy_saw(tmp_path, synthetic_dataset):
     from deixis.evaluation.runner import evaluate
 

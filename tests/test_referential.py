@@ -18,6 +18,7 @@ from deixis.sim.observations import observation_layout
 SEPARATIONS = {"5", "10", "20", "40"}
 
 
+@pytest.mark.slow
 def test_evaluate_referential_writes_the_documented_layout(synthetic_dataset, tmp_path, capsys):
     out = tmp_path / "eval"
     assert main(["evaluate", "dm4", "--dataset", str(synthetic_dataset.root), "--out", str(out), "--referential",

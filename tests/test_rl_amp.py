@@ -54,6 +54,7 @@ def test_replay_buffer_keeps_the_latest_samples():
     assert np.array_equal(other.data, buf.data) and other.next == buf.next
 
 
+@pytest.mark.slow
 def test_amp_toy_problem_discriminator_separates_and_style_reward_rises():
     torch.set_num_threads(1)
     torch.manual_seed(0)

@@ -49,6 +49,7 @@ def _pendulum(n: int):
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
+@pytest.mark.slow
 def test_ppo_solves_pendulum_within_40k_steps():
     torch.manual_seed(0)
     torch.set_num_threads(1)

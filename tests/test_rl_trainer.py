@@ -41,6 +41,7 @@ def params(trainer):
 
 
 @pytest.mark.parametrize("mode", ["deepmimic", "amp"])
+@pytest.mark.slow
 def test_resume_equals_uninterrupted_run(tmp_path, mode):
     straight = checked_trainer(tiny(mode, 4), tmp_path / "straight")
     straight.train()
@@ -113,6 +114,7 @@ def full_width(mode, nthread, update_threads, iterations=2):
 
 
 @pytest.mark.parametrize("mode", ["deepmimic", "amp"])
+@pytest.mark.slow
 def test_thread_counts_mujoco_none_update_only_the_last_bits(tmp_path, mode):
     """MuJoCo's thread count (sim.nthread) does not change a run at all; the update's torch thread count
     (train.update_threads) does, in the float32 rounding only (torch's kernels split their sums by thread)."""
@@ -134,6 +136,7 @@ def test_thread_counts_mujoco_none_update_only_the_last_bits(tmp_path, mode):
     # 2e-8 (PPO) / 1e-7 (discriminator) after 2-3 iterations, so runs are not bit-identical across update_threads).
     assert all(torch.allclose(base[k], update2[k], rtol=0, atol=1e-5) for k in base)
 
+@pytest.mark.slow
 def test_policy_file_reproduces_the_trained_actor(tmp_path):
     trainer = checked_trainer(tiny(), tmp_path / "run")
     summary = trainer.train()
@@ -152,6 +155,7 @@ def test_policy_file_reproduces_the_trained_actor(tmp_path):
         load_policy(tmp_path / "missing.pt")
 
 
+@pytest.mark.slow
 def test_without_a_check_the_trainer_only_trains(tmp_path):
     calls = []
     summary = Trainer(tiny(iterations=2), tmp_path / "bare", progress=False, tensorboard=False).train()
@@ -161,6 +165,7 @@ def test_without_a_check_the_trainer_only_trains(tmp_path):
     assert calls == ["tiny-deepmimic", "tiny-deepmimic"]  # at eval_every = 2, and at the end
 
 
+@pytest.mark.slow
 def test_the_best_check_on_the_held_out_split_is_kept_as_policy_best(tmp_path):
     scores = iter([0.30, 0.50, 0.40, 0.20])  # checks at iterations 2, 4, 6, then the summary's final one
 
@@ -178,6 +183,7 @@ def test_the_best_check_on_the_held_out_split_is_kept_as_policy_best(tmp_path):
     assert not (tmp_path / "bare" / "policy_best.pt").exists()
 
 
+@pytest.mark.slow
 def test_refuses_to_overwrite_or_resume_a_different_config(tmp_path):
     checked_trainer(tiny(iterations=2), tmp_path / "run").train()
     with pytest.raises(DeixisError, match="--resume"):
@@ -197,6 +203,7 @@ class InterruptedTrainer(Trainer):
         return super().iterate()
 
 
+@pytest.mark.slow
 def test_ctrl_c_saves_and_resume_matches_the_uninterrupted_run(tmp_path, capsys):
     straight = checked_trainer(tiny(iterations=4), tmp_path / "straight")
     straight.train()
@@ -212,6 +219,7 @@ def test_ctrl_c_saves_and_resume_matches_the_uninterrupted_run(tmp_path, capsys)
         assert torch.equal(value, params(resumed)[key]), key
 
 
+@pytest.mark.slow
 def test_train_command_writes_policy_checkpoint_and_tensorboard(tmp_path, capsys):
     config = tmp_path / "tiny.yaml"
     config.write_text(yaml.safe_dump(tiny(iterations=2).to_dict()))
@@ -226,6 +234,7 @@ def test_train_command_writes_policy_checkpoint_and_tensorboard(tmp_path, capsys
     assert "unknown experiment 'dm99'" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_learning_curves_plot(tmp_path):
     from deixis.training.curves import load_run_summary, plot_learning_curves
 
@@ -239,6 +248,7 @@ def test_learning_curves_plot(tmp_path):
     assert (tmp_path / "by_time.png").read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow
 def test_curves_command_reads_run_folders_checkpoints_and_bundled_names(tmp_path, capsys):
     run = tmp_path / "run"
     checked_trainer(tiny(iterations=2), run).train()
@@ -259,6 +269,7 @@ def test_curves_command_reads_run_folders_checkpoints_and_bundled_names(tmp_path
     assert not (tmp_path / "x.png").exists()
 
 
+@pytest.mark.slow
 def test_time_budget_stops_early_with_a_saved_policy_and_summary(tmp_path, capsys):
     trainer = checked_trainer(tiny(iterations=6), tmp_path / "run")
     summary = trainer.train(max_minutes=1e-9)  # spent after the first iteration
@@ -270,6 +281,7 @@ def test_time_budget_stops_early_with_a_saved_policy_and_summary(tmp_path, capsy
     assert "--minutes must be positive" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_resumes_a_run_saved_before_an_option_existed(tmp_path):
     # A run saved by an older deixis lacks options added since (here sim.pd_unclamped_damping): they read as
     # their defaults, the behaviour that run had, and the run continues; a changed value is still refused.

@@ -61,6 +61,7 @@ def ray_angle(viewer) -> float:
     return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
 
 
+@pytest.mark.slow
 def test_dragging_the_target_turns_the_character_toward_it():
     pytest.importorskip("viser")
     from deixis.serve import BrowserViewer
@@ -125,6 +126,7 @@ def test_readout_names_the_rule_of_the_policy(eye_rule_policy):
             viewer.session.close()
 
 
+@pytest.mark.slow
 def test_serve_runs_for_seconds_and_prints_its_url(capsys):
     pytest.importorskip("viser")
     port = free_port()

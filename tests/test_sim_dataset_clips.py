@@ -7,11 +7,13 @@ MuJoCo 4.2, test movement 1 came out one frame longer and plain PD tracking of i
 0.936 against the shipped copy's 0.941)."""
 
 import numpy as np
+import pytest
 
 from deixis.default_data import default_dataset
 from deixis.sim import PointingVecEnv
 
 
+@pytest.mark.slow
 def test_pd_tracking_completes_every_test_clip_upright():
     clips = default_dataset(progress=False).selection_clips("test")
     n = len(clips)

@@ -195,6 +195,7 @@ def test_registered_single_env_runs():
 
 @pytest.mark.parametrize("imports", ["import deixis; assert 'gymnasium' not in sys.modules; import gymnasium",
                                      "import gymnasium; import deixis"])
+@pytest.mark.slow
 def test_the_documented_make_works_after_import_deixis(imports):
     """README: ``gymnasium.make("deixis/Pointing-v0", ...)`` after ``import deixis`` alone, in a fresh
     interpreter, in either import order; ``import deixis`` loads neither gymnasium nor the env."""

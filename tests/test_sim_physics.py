@@ -77,6 +77,7 @@ def test_observation_is_invariant_to_heading_and_position():
     assert np.allclose(feats[0], feats[1], atol=1e-9)
 
 
+@pytest.mark.slow
 def test_default_physics_survives_wild_random_actions():
     # Neither the default 1/240 s x 8 nor 1/120 s x 4 blew up under random actions; 1/60 s x 2 does, often.
     clips = [pointing_clip("right", elevation=1.5), pointing_clip("left", elevation=1.2)]

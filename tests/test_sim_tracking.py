@@ -77,6 +77,7 @@ def test_bad_tracking_weights_are_refused_in_one_line(sim, message):
     assert "\n" not in str(err.value)
 
 
+@pytest.mark.slow
 def test_an_amp_run_with_the_term_trains_through_its_periodic_check(tmp_path):
     # the check replays the clips in deepmimic mode, where the term has no place (it once refused the config)
     from deixis.evaluation.training_check import TrainingCheck

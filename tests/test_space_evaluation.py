@@ -12,6 +12,7 @@ from deixis.pointing import QUADRANTS
 STATS = {"mean", "sd", "median", "p90", "n"}
 
 
+@pytest.mark.slow
 def test_evaluate_test360_writes_per_quadrant_results(tmp_path, synthetic_dataset, capsys):
     out = tmp_path / "ev"
     assert main(["evaluate", "dm4", "--dataset", str(synthetic_dataset.root), "--split", "test360",
@@ -31,6 +32,7 @@ def test_evaluate_test360_writes_per_quadrant_results(tmp_path, synthetic_datase
     assert "Per quadrant ('test360')" in (out / "tables.md").read_text()
 
 
+@pytest.mark.slow
 def test_evaluate_front_test_has_no_per_quadrant_block(tmp_path, synthetic_dataset, capsys):
     out = tmp_path / "ev"
     assert main(["evaluate", "dm4", "--dataset", str(synthetic_dataset.root), "--out", str(out)]) == 0
@@ -38,6 +40,7 @@ def test_evaluate_front_test_has_no_per_quadrant_block(tmp_path, synthetic_datas
     assert "per_quadrant" not in data["results"]["dm4"] and "Per quadrant" not in (out / "tables.md").read_text()
 
 
+@pytest.mark.slow
 def test_sweep_writes_the_documented_layout_on_a_tiny_grid(tmp_path, capsys):
     out = tmp_path / "sweep"
     assert main(["sweep", "dm4", "--out", str(out), "--azimuth-step", "90", "--heights", "1.3,2.2",

@@ -55,6 +55,7 @@ def test_selections(ds):
     assert len(clip.targets) == 1 and pose.body_pos.shape == (15, 3)
 
 
+@pytest.mark.slow
 def test_statistics_measured_on_wrist_trajectories(ds):
     stats = {"right": [], "left": []}
     takes = {}
@@ -200,6 +201,7 @@ def test_cli_errors_are_one_line(ds, capsys):
     assert len(err) == 1 and err[0].startswith("deixis: error:") and "--force" in err[0]
 
 
+@pytest.mark.slow
 def test_overview_figure(ds, tmp_path):
     from deixis.dataset.figure import plot_overview
 

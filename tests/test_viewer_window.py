@@ -22,6 +22,8 @@ from screen_checks import largest_blob, need, on_ci, stop
 
 from deixis.viewer import KEY_HELP
 
+pytestmark = pytest.mark.slow  # a real X server and window
+
 TARGET = (2.0, -0.9, 1.45)
 #: What the window has to be on the screen: the target sphere's red and the character's blue shirt (sRGB 0-255).
 TARGET_RED = (255 * 0.95, 255 * 0.15, 255 * 0.1)
