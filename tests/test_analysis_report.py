@@ -74,6 +74,7 @@ def test_metrics_of_a_known_movement():
     assert m.speed_profile.shape == (101,) and m.precision_profile["forearm"].max() > 0.99
 
 
+@pytest.mark.slow
 def test_tables_count_single_target_movements(dataset):
     analysis = analyze_dataset(Dataset.open(dataset), progress=False)
     data = build_tables(analysis)
@@ -93,6 +94,7 @@ def test_tables_count_single_target_movements(dataset):
     assert c3d.peak_fraction == pytest.approx(0.5, abs=0.05)  # an imported take gets it too
 
 
+@pytest.mark.slow
 def test_analyze_command_writes_everything_and_the_segments(dataset, tmp_path, capsys):
     out = tmp_path / "report"
     assert main(["analyze", str(dataset), "--out", str(out), "--write-back"]) == 0

@@ -193,6 +193,9 @@ PROBES = {
     "train_size": _train("amp:\n  batch_size: 0\n", "amp.batch_size must be a whole number >= 1"),
     "train_fractional_int": _train("sim:\n  substeps: 2.5\n", "sim.substeps must be a whole number >= 1"),
     "train_bad_yaml": _train("ppo: [unclosed\n", "cfg.yaml: line 2, column 1: not valid YAML"),
+    "train_base_cycle": _train("base: cfg.yaml\n", "base cycle cfg -> cfg; remove one of these base: keys"),
+    "train_missing_base": _train("base: gone.yaml\n", "cfg.yaml: base: experiment file"),
+    "train_unknown_base": _train("base: dm64\n", "cfg.yaml: base: unknown experiment 'dm64'"),
     "train_resume_without_checkpoint": lambda p: (["train", "quick", "--out", p / "run", "--resume"],
                                                   "--resume: "),
     "train_out_proc": lambda p: (["train", "quick", "--out", "/proc/run"], "--out /proc/run"),
@@ -285,6 +288,7 @@ def test_deepmimic_loop_is_optional_and_read_as_none(tmp_path, capsys):
     assert rc == 0 and "10 at 30 fps" in out
 
 
+@pytest.mark.slow
 def test_render_writes_the_strip_format_its_extension_names(tmp_path, capsys):
     pytest.importorskip("mujoco")
     try:
@@ -303,6 +307,7 @@ def test_render_writes_the_strip_format_its_extension_names(tmp_path, capsys):
 
 
 # ----- two commands writing the same dataset folder at once -----------------------------------------
+@pytest.mark.slow
 def test_two_imports_into_one_folder_at_once_the_second_refuses(tmp_path):
     """Both start while the folder is free; the lock makes the second see the first's dataset and refuse
     (the same code, ``staged_folder``, places ``data synth``'s output)."""
