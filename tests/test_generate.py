@@ -7,7 +7,7 @@ import pytest
 from deixis import cli
 from deixis.analysis.segment import segment_clip
 from deixis.body import humanoid
-from deixis.generate import Request, _analysis_padded, generate, measure_phases, qpos_clip
+from deixis.generate import Request, _analysis_padded, after_onset, generate, measure_phases, qpos_clip
 from deixis.motion import io
 from deixis.rl.policy import load_policy
 
@@ -64,12 +64,12 @@ def test_npz_carries_target_phases_and_the_angle_curve(tmp_path, capsys):
     meta = clip.meta
     assert len(meta["pointing_angle_deg"]) == clip.n_frames and meta["pointing_rule"] == "forearm"
     assert meta["apex_at_s"] == 1.8 and abs(meta["apex_error_s"]) <= 0.1 and meta["policy"] == POLICY
-    # The phases are where our segmentation finds them on the file.
-    phases = meta["phases"]
-    assert phases == measure_phases(clip, "right")
+    # The phases are where our segmentation finds them on the file, none before the target's onset.
+    phases, onset = meta["phases"], clip.targets[0].onset
+    assert phases == after_onset(measure_phases(clip, "right"), onset)
     padded, pad = _analysis_padded(clip)
     [m] = [m for m in segment_clip(padded).movements if m.hand == "right"]
-    assert phases["start"] == pytest.approx(max(0.0, m.start - pad / clip.fps), abs=1e-6)
+    assert phases["start"] == pytest.approx(max(onset, m.start - pad / clip.fps), abs=1e-6)
     assert phases["apex"] <= (phases["rise_end"] or clip.duration) + 1e-9
     [movement] = clip.movements
     assert movement.hand == "right" and movement.rise_end == pytest.approx(phases["apex"])
@@ -80,6 +80,31 @@ def test_npz_carries_target_phases_and_the_angle_curve(tmp_path, capsys):
     assert angle[apex] < angle[0] - 20
     rc, text, _ = run_cli(capsys, "info", out)
     assert rc == 0 and "-> that" in text
+
+
+def test_the_npz_speaks_the_policys_rule(tmp_path, capsys):
+    """anywhere aims by the eye-fingertip rule: the npz names it, its angle curve is that rule's (near 0 in the
+    hold, where the forearm's misses by tens of degrees), both curves are stored, no phase starts before the
+    target's onset, `deixis view --clip` draws that rule's ray and `deixis info` says why a target is bottom."""
+    from deixis.viewer import ClipPlayback
+
+    out = tmp_path / "eye.npz"
+    rc, _, err = run_cli(capsys, "generate", "--target", 2.0, -0.9, 1.3, "--apex-at", 1.2, "--policy", "anywhere",
+                         "--out", out)
+    assert rc == 0, err
+    clip = io.load(out)
+    meta = clip.meta
+    assert meta["pointing_rule"] == "eye_fingertip"
+    curves = meta["pointing_angle_deg_by_rule"]
+    assert set(curves) == {"forearm", "eye_fingertip"}
+    assert meta["pointing_angle_deg"] == curves["eye_fingertip"]
+    assert curves["eye_fingertip"][-1] < 10 < 20 < curves["forearm"][-1]
+    onset = clip.targets[0].onset
+    assert onset > 0.5 and all(v is None or v >= onset - 1e-9 for v in meta["phases"].values())
+    assert clip.movements[0].start >= onset - 1e-9
+    assert ClipPlayback(clip, "eye").rule == "eye_fingertip"
+    rc, text, _ = run_cli(capsys, "info", out)
+    assert "front_right_bottom (z 1.30 m < shoulders 1.37 m)" in text and "rule       eye_fingertip" in text
 
 
 @pytest.mark.parametrize("ext,fps,atol", [(".bvh", 30, 1e-4), (".bvh", 60, 1e-4), (".txt", 30, 1e-6), (".txt", 120, 1e-6)])

@@ -32,10 +32,10 @@ import numpy as np
 from deixis.analysis.segment import SegmentationConfig, segment_clip
 from deixis.body import HANDS
 from deixis.errors import DeixisError, FormatError
-from deixis.evaluation.protocol import CONTROL_HZ, Policy, control_steps, rollout_from_rest
+from deixis.evaluation.protocol import CONTROL_HZ, Policy, control_steps, policy_rule, rollout_from_rest
 from deixis.evaluation.single import default_hand
 from deixis.motion.clip import MotionClip, Movement, Target
-from deixis.pointing import pose_pointing_angle, pointing_reward
+from deixis.pointing import RULES, pose_pointing_angle, pointing_reward
 
 #: Output formats by ``--format`` name, and the extension each is written with.
 FORMATS = {"npz": ".npz", "bvh": ".bvh", "txt": ".txt"}
@@ -43,8 +43,6 @@ CSV_REQUIRED = ("name", "x", "y", "z")
 CSV_OPTIONAL = ("hand", "apex_at")
 #: Rest held before (and after) a generated motion while it is segmented (s); analysis only, never written.
 ANALYSIS_PAD_S = 1.0
-#: Pointing rule of the angle curve stored in the npz meta (the paper's reward's rule).
-ANGLE_RULE = "forearm"
 PHASES_RULE = ("start, rise_end, hold_end, end: deixis.analysis.segment (default config) on the written motion, "
                f"padded for analysis only with the rest pose held {ANALYSIS_PAD_S:g} s before it and the motion "
                "played backwards after it; apex: the end of the main stroke, where the hand's speed (the segmenter's) "
@@ -189,12 +187,23 @@ def measure_phases(clip: MotionClip, hand: str) -> dict[str, float | None] | Non
     return None
 
 
-def pointing_angle_deg(clip: MotionClip, hand: str, target: np.ndarray) -> np.ndarray:
-    return np.degrees(pose_pointing_angle(clip.fk(), hand, target, ANGLE_RULE))
+def pointing_angles_deg(clip: MotionClip, hand: str, target: np.ndarray) -> dict[str, np.ndarray]:
+    """The pointing angle (degrees, per frame) of ``clip`` under every rule of ``pointing.RULES``."""
+    pose = clip.fk()
+    return {rule: np.degrees(pose_pointing_angle(pose, hand, target, rule)) for rule in RULES}
 
 
-def _annotated(clip: MotionClip, request: Request, phases: dict | None, meta: dict) -> MotionClip:
-    """``clip`` with the target (onset: the rollout's start), the movement and the meta."""
+def after_onset(phases: dict[str, float | None] | None, onset: float) -> dict[str, float | None] | None:
+    """``phases`` with none before the target's ``onset``: the character stands exactly still until then (held
+    rest), and a segmenter's start found a frame or two earlier is its smoothing, not movement."""
+    if phases is None:
+        return None
+    return {k: None if v is None else round(max(v, onset), 9) for k, v in phases.items()}
+
+
+def _annotated(clip: MotionClip, request: Request, phases: dict | None, meta: dict, rule: str) -> MotionClip:
+    """``clip`` with the target (onset: the rollout's start), the movement and the meta; the angle curve and
+    the reward under ``rule`` (the policy's own), and the angle under every rule."""
     onset = meta["rest_s"]
     target = Target(request.name, request.target, onset)
     movements = []
@@ -203,15 +212,16 @@ def _annotated(clip: MotionClip, request: Request, phases: dict | None, meta: di
         movements = [Movement(request.hand, phases["start"], phases["apex"],
                               end if phases["hold_end"] is None else phases["hold_end"],
                               end if phases["end"] is None else phases["end"], request.name)]
-    angle = pointing_angle_deg(clip, request.hand, request.target)
+    angles = pointing_angles_deg(clip, request.hand, request.target)
     full_meta = {
         **meta,
         "phases": phases,
-        "phases_rule": PHASES_RULE + "; the movement annotation's rise_end is the apex, a hold_end or end not in "
-                                     "the file is its last frame",
-        "pointing_rule": ANGLE_RULE,
-        "pointing_angle_deg": [round(float(a), 4) for a in angle],
-        "pointing_reward": [round(float(r), 5) for r in pointing_reward(np.radians(angle))],
+        "phases_rule": PHASES_RULE + "; no phase before the target's onset; the movement annotation's rise_end is "
+                                     "the apex, a hold_end or end not in the file is its last frame",
+        "pointing_rule": rule,
+        "pointing_angle_deg": [round(float(a), 4) for a in angles[rule]],
+        "pointing_reward": [round(float(r), 5) for r in pointing_reward(np.radians(angles[rule]))],
+        "pointing_angle_deg_by_rule": {r: [round(float(a), 4) for a in curve] for r, curve in angles.items()},
     }
     return MotionClip(clip.fps, clip.root_pos, clip.root_quat, clip.joints, [target], movements, [],
                       source=f"deixis generate ({meta['policy']})", meta=full_meta)
@@ -226,6 +236,7 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
     from tqdm import tqdm
 
     steps = control_steps(duration)
+    rule = policy_rule(policy)
     roll = rollout_from_rest(policy, np.stack([r.target for r in requests]), [r.hand for r in requests],
                              np.full(len(requests), duration), np.full(len(requests), steps))
     out = []
@@ -252,13 +263,14 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
                                       f"{rise:.3f} s after the target's onset (from rest); the earliest possible "
                                       f"--apex-at is {rise:.3f} s")
                 frames, clip, phases = _timed(motion, req, rise, fps)
+        phases = after_onset(phases, frames / fps)
         meta = {"generated_by": "deixis generate", "policy": policy.name, "target": [float(v) for v in req.target],
                 "hand": req.hand, "duration_s": float(duration), "fps": float(fps), "rest_s": frames / fps,
                 "rise_time_s": None if np.isnan(rise) else float(rise), "apex_at_s": req.apex_at,
                 "apex_s": None if phases is None else phases["apex"], "fell": bool(roll.fell[i]), "notes": notes}
         result = Generated(req, clip, phases, rise, frames / fps, bool(roll.fell[i]), notes)
         meta["apex_error_s"] = result.apex_error_s
-        result.clip = _annotated(clip, req, phases, meta)
+        result.clip = _annotated(clip, req, phases, meta, rule)
         out.append(result)
     return out
 

@@ -81,9 +81,16 @@ def eye_ray_angle(pose: Pose, hand: str, target: np.ndarray) -> np.ndarray:
 
 
 def quadrant(target: np.ndarray, shoulder_height: float = SHOULDER_HEIGHT) -> str:
-    """Quadrant name of a target in the character's heading frame, e.g. ``front_left_top``."""
+    """Quadrant name of a target in the character's heading frame, e.g. ``front_left_top``: top is at or above
+    the shoulders (``body.SHOULDER_HEIGHT``), bottom below them (``quadrant_height`` says it in words)."""
     x, y, z = np.asarray(target, float)
     fb = "front" if x >= 0 else "back"
     lr = "left" if y >= 0 else "right"
     tb = "top" if z >= shoulder_height else "bottom"
     return f"{fb}_{lr}_{tb}"
+
+
+def quadrant_height(target: np.ndarray, shoulder_height: float = SHOULDER_HEIGHT) -> str:
+    """Why ``quadrant`` calls a target top or bottom, for people: "z 1.30 m < shoulders 1.37 m"."""
+    z = float(np.asarray(target, float)[2])
+    return f"z {z:.2f} m {'>=' if z >= shoulder_height else '<'} shoulders {shoulder_height:.2f} m"

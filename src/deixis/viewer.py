@@ -175,17 +175,19 @@ class LiveSession:
 
 
 class ClipPlayback:
-    """A recorded clip played in a loop at the control rate; the target of the movement under way is shown."""
-
-    #: The rule of the ray drawn on a recording: the paper's reward's (a recording has no policy of its own).
-    rule = "forearm"
+    """A recorded clip played in a loop at the control rate; the target of the movement under way is shown, with
+    the pointing ray of the clip's rule: the one ``deixis generate`` recorded (the policy's own,
+    ``meta["pointing_rule"]``), else the paper's forearm rule (a recording has no policy of its own)."""
 
     def __init__(self, clip: MotionClip, name: str = "clip", rate_hz: float = 30.0):
         from deixis.body import humanoid
+        from deixis.pointing import RULES
 
         if clip.n_frames < 2:
             raise DeixisError(f"{name}: a clip needs at least 2 frames to play, it has {clip.n_frames}")
         self.clip, self.name, self.dt = clip, name, 1.0 / rate_hz
+        rule = clip.meta.get("pointing_rule")
+        self.rule = rule if rule in RULES else "forearm"
         self.humanoid = humanoid()
         self.time = 0.0
         self.paused = False

@@ -24,7 +24,7 @@ def clip_lines(clip) -> list[str]:
 
     from deixis import transforms as tf
     from deixis.body import humanoid
-    from deixis.pointing import quadrant
+    from deixis.pointing import quadrant, quadrant_height
 
     heading = np.rad2deg(tf.heading_angle(clip.root_quat[[0, -1]]))
     lines = [
@@ -36,8 +36,14 @@ def clip_lines(clip) -> list[str]:
     if clip.source:
         lines.insert(0, f"  source     {clip.source}")
     lines.append(f"  hand       {clip.hand or ('mixed' if clip.movements else '-')}")
+    if clip.meta.get("pointing_rule"):  # deixis generate's: the rule its policy aims by
+        from deixis.pointing import RULE_RAYS
+
+        rule = clip.meta["pointing_rule"]
+        lines.append(f"  rule       {rule} ({RULE_RAYS.get(rule, '?')}): the pointing_angle_deg curve's; "
+                     "pointing_angle_deg_by_rule has every rule's")
     lines.append(f"  targets    {len(clip.targets)}" + "".join(
-        f"\n             {t.id}: {_vec(t.position)} m, {quadrant(t.position)}"
+        f"\n             {t.id}: {_vec(t.position)} m, {quadrant(t.position)} ({quadrant_height(t.position)})"
         + ("" if t.onset is None else f", shown at {t.onset:.2f} s") for t in clip.targets))
     lines.append(f"  movements  {len(clip.movements)}" + "".join(
         f"\n             {m.hand} {m.start:.2f}-{m.end:.2f} s (rise {m.rise_time:.2f} s, hold to {m.hold_end:.2f} s)"
