@@ -9,7 +9,13 @@ hinge angles map exactly:
 - Every joint has channels ``Zrotation Xrotation Yrotation``. Under the axis map above these are our
   hinges x, y, z in MuJoCo's order, so each angle is written verbatim (knee = +X rotation, elbow =
   -X rotation, since the elbow hinge is about -y). The root has 6 channels (position, then the same
-  rotations). Wrists are fixed, so their channels stay zero; End Sites mark head top, fingertips, toes.
+  rotations). Wrists are fixed, so their channels stay zero. Four fixed joints (``TIP_JOINTS``, rotations
+  always zero) sit where the model has its points: ``head_top`` (the head sphere's top), ``eye`` (the eye
+  site that the eye-fingertip rule aims from) and ``right_fingertip`` / ``left_fingertip`` (the fingertip
+  sites), so that animation tools, which make bones of joints and drop End Sites, show them; each ends in
+  a short End Site (up, forward, along the finger). End Sites also mark the toes.
+- Frame Time: ``1 / fps`` written with every digit (Python's shortest round trip), so that a reader's
+  ``1 / Frame Time`` is the rate exactly.
 Clip annotations (targets, movements, speech) have no place in BVH and are not written.
 
 Import (``read_bvh``) parses with pybvh (pinned 0.9.0). A file on the deixis skeleton is decoded
@@ -46,14 +52,19 @@ from deixis.motion.clip import MotionClip
 BVH_FROM_OURS = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
 #: BVH channel order whose three angles are our hinges x, y, z (see the module docstring).
 EXPORT_ORDER = "ZXY"
-#: End Sites of the deixis skeleton (in the body frame, ours, m): head top, index fingertip, toe tip.
+#: End Sites of the deixis skeleton's joints (in the body frame, ours, m): toe tips, and the tip joints' ends.
 END_SITES = {
-    "neck": (0.0, 0.0, 0.23),
-    "right_wrist": (0.0, 0.0, -0.08),
-    "left_wrist": (0.0, 0.0, -0.08),
     "right_ankle": (0.135, 0.0, -0.058),
     "left_ankle": (0.135, 0.0, -0.058),
+    "head_top": (0.0, 0.0, 0.03),
+    "eye": (0.03, 0.0, 0.0),
+    "right_fingertip": (0.0, 0.0, -0.02),
+    "left_fingertip": (0.0, 0.0, -0.02),
 }
+#: The fixed joints of the deixis skeleton beyond the humanoid's bodies: name -> (parent body, the model's
+#: point it marks: a site, or "head_top", the top of the head geom).
+TIP_JOINTS = {"head_top": ("neck", "head_top"), "eye": ("neck", "eye"),
+              "right_fingertip": ("right_wrist", "right_fingertip"), "left_fingertip": ("left_wrist", "left_fingertip")}
 FORMAT_NAME = "deixis-bvh"
 
 
@@ -80,6 +91,19 @@ def _deixis_offsets() -> np.ndarray:
     return local
 
 
+def tip_offsets() -> dict[str, np.ndarray]:
+    """Each tip joint's offset (ours, m) in its parent body's frame: where the model has the point."""
+    m = humanoid().model
+    out = {}
+    for name, (_, point) in TIP_JOINTS.items():
+        if point == "head_top":
+            g = m.geom("head")
+            out[name] = np.array(m.geom_pos[g.id]) + np.array([0.0, 0.0, m.geom_size[g.id][0]])
+        else:
+            out[name] = np.array(m.site_pos[m.site(point).id], dtype=float)
+    return out
+
+
 def _deixis_nodes():
     from pybvh.bvhnode import BvhEndSite, BvhJoint, BvhRoot
 
@@ -87,13 +111,20 @@ def _deixis_nodes():
     parents = _body_parents()
     offsets = _deixis_offsets()
     nodes = []
+    by_name = {}
     for b, name in enumerate(h.body_names):
         if parents[b] < 0:
             node = BvhRoot(name, offsets[b], list("XYZ"), list(EXPORT_ORDER), [], None)
         else:
-            parent = nodes[[n.name for n in nodes].index(h.body_names[parents[b]])]
+            parent = by_name[h.body_names[parents[b]]]
             node = BvhJoint(name, offsets[b], list(EXPORT_ORDER), [], parent)
             parent.children = parent.children + [node]
+        nodes.append(node)
+        by_name[name] = node
+    for name, offset in tip_offsets().items():
+        parent = by_name[TIP_JOINTS[name][0]]
+        node = BvhJoint(name, BVH_FROM_OURS @ offset, list(EXPORT_ORDER), [], parent)
+        parent.children = parent.children + [node]
         nodes.append(node)
     # pybvh wants nodes in file (depth-first) order with End Sites right after their joint's subtree.
     ordered = []
@@ -142,6 +173,9 @@ def write_bvh(clip: MotionClip, path: str | Path) -> None:
                 lower.replace(tmp)
             finally:
                 lower.unlink(missing_ok=True)
+        # pybvh rounds Frame Time to 11 digits (30 fps read back as 29.9999999997): write it exactly.
+        text = re.sub(r"^Frame Time:.*$", f"Frame Time: {1.0 / clip.fps!r}", tmp.read_text(), count=1, flags=re.M)
+        tmp.write_text(text)
 
 
 # ----- parsing and validation -----------------------------------------------------------------------
@@ -340,7 +374,8 @@ def _world_rotation(bvh, joint: str, local: np.ndarray) -> np.ndarray:
 def _deixis_scale(bvh) -> float | None:
     """Metres per file unit if the file is on the deixis skeleton (names and offsets), else None."""
     h = humanoid()
-    if sorted(bvh.joint_names) != sorted(h.body_names):
+    extra = set(bvh.joint_names) - set(h.body_names)  # the tip joints (files written before them have none)
+    if not set(h.body_names) <= set(bvh.joint_names) or not extra <= set(TIP_JOINTS):
         return None
     ours = _deixis_offsets()
     theirs = np.stack([bvh.nodes[bvh.node_index[name]].offset for name in h.body_names])
