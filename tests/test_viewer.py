@@ -274,3 +274,23 @@ def test_view_command_builds_the_session_it_is_asked_for(tmp_path, monkeypatch, 
     capsys.readouterr()
     assert main(["view", "--clip", str(tmp_path / "m.c3d")]) == 2
     assert "marker take has no skeleton" in capsys.readouterr().err
+
+
+def test_pacer_advances_by_the_wall_clock_and_says_when_it_lags():
+    """Each frame advances the control steps that came due since the last; a frame late by more than a second
+    lets the excess go (no burst), and the real-time factor then says the motion lagged."""
+    now = [0.0]
+    pacer = viewer.Pacer(1 / 30, clock=lambda: now[0])
+    steps = []
+    for t in (0.0, 0.1, 0.5, 0.5, 3.0, 3.1):
+        now[0] = t
+        steps.append(pacer.advance())
+    assert steps == [0, 3, 12, 0, 30, 3]  # 2.5 s late: 1 s of it simulated, 1.5 s let go
+    fps, factor = pacer.rates()
+    assert fps == pytest.approx(5 / 3.1) and factor == pytest.approx(48 / 30 / 3.1)
+    assert "x real time" in pacer.status()
+    steady = viewer.Pacer(1 / 30, clock=lambda: now[0])
+    for k in range(40):
+        now[0] = 10 + k / 5  # 5 frames/s: 6 steps a frame, in real time
+        steady.advance()
+    assert steady.steps == 39 * 6 and steady.status() == "5.0 frames/s, motion in real time"

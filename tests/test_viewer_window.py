@@ -1,6 +1,8 @@
 """`deixis view` in a real window: MuJoCo's passive viewer (GLFW) on a virtual X server (Xvfb), for a few
-seconds. The policy must advance (the reward changes, the fingertip moves toward the target) and a screenshot
-of the display must show the character and the target sphere.
+seconds. The policy must advance (the reward changes, the fingertip moves toward the target) on the wall clock
+(a slow software GL drops drawn frames; the motion keeps time, or the window says it cannot), and screenshots
+of the display, the first as soon as the window shows its first frame, must show the character and the target
+sphere. `--clip` mode plays a generated file with its own status line and keys.
 
 Needs Xvfb and ImageMagick's `import` (Debian: apt-get install xvfb imagemagick; `.ci/run` installs them).
 Without them the test skips, except on CI (CI=true), where it fails.
@@ -20,7 +22,7 @@ import numpy as np
 import pytest
 from screen_checks import largest_blob, need, on_ci, stop
 
-from deixis.viewer import KEY_HELP
+from deixis.viewer import CLIP_KEY_HELP, KEY_HELP, REALTIME_ENOUGH
 
 TARGET = (2.0, -0.9, 1.45)
 #: What the window has to be on the screen: the target sphere's red and the character's blue shirt (sRGB 0-255).
@@ -56,25 +58,60 @@ def near(image: np.ndarray, rgb, tolerance: float) -> np.ndarray:
     return np.linalg.norm(image[..., :3].astype(float) - np.array(rgb), axis=-1) < tolerance
 
 
-def test_view_runs_the_policy_in_a_real_window(display, synthetic_dataset, tmp_path):
+def screenshot(display, env, path):
+    subprocess.run(["import", "-display", display, "-window", "root", str(path)], env=env, check=True, timeout=60,
+                   capture_output=True)
+    return path
+
+
+def rgb(path) -> np.ndarray:
     import imageio.v2 as imageio
 
+    image = imageio.imread(path)
+    return np.repeat(image[..., None], 3, axis=-1) if image.ndim == 2 else image[..., :3]  # a blank screen is grey
+
+
+def blank(path) -> bool:
+    return rgb(path).reshape(-1, 3).std(axis=0).max() <= 20  # black, or sky only
+
+
+def complete(path) -> bool:
+    """A picture with MuJoCo's textures drawn: its top right (right of the status line) is the blue sky, not the
+    white of a render before its skybox is up."""
+    top = rgb(path)[:40, 600:850].reshape(-1, 3).astype(float)
+    top = top[top.sum(axis=1) > 30]  # the drawn part of the window
+    return len(top) > 0 and top[:, 2].mean() - top[:, 0].mean() > 28 and top.mean() < 235
+
+
+def run_view(display, args, shots, tmp_path):
+    """Run `deixis view ARGS --report` in the window; screenshot at once when its first frame is up (its keys
+    are printed then), and again after each of ``shots`` seconds. Returns the report and the screenshots."""
     env = dict(os.environ, DISPLAY=display, MUJOCO_GL="glfw")
     env.pop("WAYLAND_DISPLAY", None)
-    report, shot = tmp_path / "report.json", tmp_path / "shot.png"
-    command = [sys.executable, "-m", "deixis.cli", "view", "amp-fr", "--target", *map(str, TARGET),
-               "--dataset", str(synthetic_dataset.root), "--seconds", "6", "--report", str(report)]
+    report = tmp_path / "report.json"
+    command = [sys.executable, "-m", "deixis.cli", "view", *map(str, args), "--report", str(report)]
     view = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    output = []
+    output, images = [], []
     try:
-        for line in view.stdout:  # the window is up once the keys are printed
+        for line in view.stdout:  # the window is up, on its first frame, once the keys are printed
             output.append(line)
-            if line.startswith(KEY_HELP[:20]):
+            if line.startswith((KEY_HELP[:20], CLIP_KEY_HELP[:20])):
                 break
         assert view.poll() is None, "deixis view ended before its window opened:\n" + "".join(output)
-        time.sleep(3.0)  # a few frames in: a window frozen on its first frame would show the rest pose
-        subprocess.run(["import", "-display", display, "-window", "root", str(shot)], env=env, check=True,
-                       timeout=60, capture_output=True)
+        # The window's first pictures (software GL takes a moment to draw them). MuJoCo's very first render
+        # under Xvfb comes before its textures are up and ignores the camera (a close-up of the legs without the
+        # floor's checks, whatever the camera), for a render or two; the first complete picture after it (the
+        # sky's gradient and the floor's checks drawn) must show the character and the target. The camera of
+        # the first frame itself is checked in the report.
+        for k in range(150):
+            images.append(screenshot(display, env, tmp_path / f"first{k}.png"))
+            if complete(images[-1]):
+                break
+            time.sleep(0.2)
+        images = images[-1:]
+        for k, wait in enumerate(shots):
+            time.sleep(wait)
+            images.append(screenshot(display, env, tmp_path / f"shot{k}.png"))
         # A deadlocked viewer never returns: it is killed, and the test fails, instead of hanging the suite.
         rest, _ = view.communicate(timeout=120)
         output.append(rest)
@@ -85,20 +122,75 @@ def test_view_runs_the_policy_in_a_real_window(display, synthetic_dataset, tmp_p
     text = "".join(output)
     assert view.returncode == 0, text
     assert "Traceback" not in text and "Segmentation" not in text, text
+    return json.loads(report.read_text()), images, text
 
-    summary = json.loads(report.read_text())
+
+def assert_shows_target_and_character(path):
+    image = rgb(path)
+    assert image.shape[:2] == (800, 1280)
+    assert not blank(path), path.name
+    assert largest_blob(near(image, TARGET_RED, 45)) >= 80, f"{path.name}: the target sphere is not in view"
+    assert largest_blob(near(image, SHIRT_BLUE, 40)) >= 300, f"{path.name}: the character is not in view"
+
+
+def assert_keeps_time(summary):
+    """The motion follows the wall clock: a window drawing under the control rate advances several steps a
+    frame (it drops frames, not slows the motion), and the status line says when it still lags."""
+    dt = 1 / 30
+    assert summary["motion_seconds"] == pytest.approx(summary["real_time_factor"] * summary["seconds"], rel=0.15)
+    if summary["frames_per_second"] < 20:
+        assert summary["motion_seconds"] > 1.3 * (summary["frames"] - 1) * dt, summary
+    status = summary["last"]["status"]
+    assert "frames/s" in status
+    if summary["recent"]["real_time_factor"] < REALTIME_ENOUGH:
+        assert f"motion at {summary['recent']['real_time_factor']:.2f}x real time" in status, summary
+    else:
+        assert "motion in real time" in status, summary
+
+
+def test_view_runs_the_policy_in_a_real_window(display, synthetic_dataset, tmp_path):
+    summary, shots, _ = run_view(display, ["amp-fr", "--target", *TARGET, "--dataset", synthetic_dataset.root,
+                                           "--seconds", "10"], [2.0], tmp_path)
     first, last = summary["first"], summary["last"]
     assert summary["frames"] >= 5, summary  # it kept drawing (a slow software GL still does a few per second)
     assert "amp-fr: your target, right hand, target (2.00, -0.90, 1.45) m" in last["status"]
     assert last["reward"] != first["reward"] and last["best_reward"] > first["reward"] + 0.05, summary
     assert last["fingertip_to_target_m"] < first["fingertip_to_target_m"] - 0.1, summary  # toward the target
-    assert 5.5 < summary["seconds"] < 60
+    assert 9.5 < summary["seconds"] < 60
+    assert "Up / Down" in summary["keys"]
+    assert_keeps_time(summary)
+    # The first frame's camera frames the character at rest and the target (view_camera of both).
+    from deixis.body import humanoid
+    from deixis.viewer import view_camera
 
-    image = imageio.imread(shot)[..., :3]
-    assert image.shape[:2] == (800, 1280)
-    assert image.reshape(-1, 3).std(axis=0).max() > 20  # not a blank (black, or sky-only) screen
-    assert largest_blob(near(image, TARGET_RED, 45)) >= 80, "the target sphere is not in view"
-    assert largest_blob(near(image, SHIRT_BLUE, 40)) >= 300, "the character is not in view"
+    h = humanoid()
+    chest = h.fk(*h.standing_root(), h.rest_pose()).body_pos[h.body("chest")]
+    lookat, distance, azimuth, _ = view_camera(chest, np.array(TARGET))
+    camera = summary["camera"]
+    np.testing.assert_allclose(camera["lookat"], lookat, atol=0.02)
+    assert camera["distance"] == pytest.approx(distance, rel=0.05) and camera["azimuth"] == pytest.approx(azimuth, abs=1)
+    for shot in shots:  # the first frame already frames the character and the target, and later ones still do
+        assert_shows_target_and_character(shot)
+
+
+def test_view_clip_plays_a_generated_file_with_its_own_status_and_keys(display, tmp_path):
+    from deixis import cli
+
+    clip = tmp_path / "that.npz"
+    assert cli.main(["generate", "--target", *map(str, TARGET), "--apex-at", "1.0", "--policy", "anywhere",
+                     "--out", str(clip)]) == 0
+    summary, shots, text = run_view(display, ["--clip", clip, "--seconds", "8"], [1.0], tmp_path)
+    assert CLIP_KEY_HELP in text
+    assert summary["keys"] == ["Space", "Backspace", "Tab / Shift+Tab"]  # no targets or hands to pick
+    first, last = summary["first"]["status"], summary["last"]["status"]
+    assert first.startswith("that.npz: t = 0.00 / ") and "rest" in first and "Up/Down" not in first + last
+    assert summary["camera"]["lookat"][1] < -0.3  # framed with the file's target (on the right), before it shows
+    # Later the arm moves, and the status line says in which phase, under the file's rule (anywhere's).
+    if "right hand" in last:
+        assert any(p in last for p in ("rising (apex at 1.00 s)", "holding (apex at 1.00 s)", "returning"))
+        assert "eye-fingertip-target angle" in last and "forearm" not in last, last
+    assert_keeps_time(summary)
+    assert_shows_target_and_character(shots[-1])
 
 
 def test_without_xvfb_it_skips_but_fails_on_ci(monkeypatch):

@@ -2,7 +2,10 @@
 recorded clip plays in a loop.
 
 The window only draws. ``LiveSession`` (a policy in the simulator) and ``ClipPlayback`` (a recording) make the
-poses, one control step at a time, so both run, and are tested, without a display.
+poses, one control step at a time, so both run, and are tested, without a display. ``Pacer`` keeps the motion
+on the wall clock: each drawn frame advances as many control steps as have come due, so a window that draws
+slowly (software OpenGL draws a few frames a second) drops frames rather than slowing the motion, and says so
+when even that cannot keep up.
 """
 
 from __future__ import annotations
@@ -23,6 +26,11 @@ KEY_HELP = "Up/Down: next/previous target   Enter: random target   Left/Right: t
 #: The keys as the window shows them, bottom left: (keys, what they do), one per line.
 KEY_TABLE = (("Up / Down", "next / previous target"), ("Enter", "random target"), ("Left / Right", "that hand"),
              ("Space", "pause"), ("Backspace", "restart"), ("Tab / Shift+Tab", "MuJoCo's panels"))
+#: ``--clip`` mode's keys: a recording has no targets or hands to pick.
+CLIP_KEY_HELP = "Space: pause   Backspace: from the start"
+CLIP_KEY_TABLE = (("Space", "pause"), ("Backspace", "from the start"), ("Tab / Shift+Tab", "MuJoCo's panels"))
+#: Below this real-time factor the status line says that the motion runs slower than real time.
+REALTIME_ENOUGH = 0.95
 # GLFW key codes, as MuJoCo's viewer passes them to key_callback. Letters are avoided: MuJoCo's viewer already
 # binds most of them to its rendering flags.
 KEY_SPACE, KEY_ENTER, KEY_BACKSPACE, KEY_RIGHT, KEY_LEFT, KEY_DOWN, KEY_UP = 32, 257, 259, 262, 263, 264, 265
@@ -48,6 +56,8 @@ class LiveSession:
     the character turns from where it is toward it, and the episode does not end (unless the character falls:
     it then holds and starts again from rest). A policy that observes its episode phase (DeepMimic) still
     runs episodes of ``episode_s``, each new one from rest."""
+
+    key_help, key_table = KEY_HELP, KEY_TABLE
 
     def __init__(self, policy, goals: list[Goal], episode_s: float = 3.0, hold_s: float = 1.0, seed: int = 0,
                  follow: bool = False):
@@ -163,6 +173,11 @@ class LiveSession:
     def hand(self) -> str:
         return self.goal.hand
 
+    @property
+    def view_target(self) -> np.ndarray:
+        """What the camera frames with the character."""
+        return self.goal.target
+
     def status(self) -> str:
         x, y, z = self.goal.target
         state = "paused" if self.paused else "fell" if self.fell else "holding" if self.ended_for >= 0 else "pointing"
@@ -177,7 +192,10 @@ class LiveSession:
 class ClipPlayback:
     """A recorded clip played in a loop at the control rate; the target of the movement under way is shown, with
     the pointing ray of the clip's rule: the one ``deixis generate`` recorded (the policy's own,
-    ``meta["pointing_rule"]``), else the paper's forearm rule (a recording has no policy of its own)."""
+    ``meta["pointing_rule"]``), else the paper's forearm rule (a recording has no policy of its own). Its
+    status line says where the movement is (its phases, from the clip's annotation) and the pointing angle."""
+
+    key_help, key_table = CLIP_KEY_HELP, CLIP_KEY_TABLE
 
     def __init__(self, clip: MotionClip, name: str = "clip", rate_hz: float = 30.0):
         from deixis.body import humanoid
@@ -233,13 +251,101 @@ class ClipPlayback:
         movement = self._movement()
         return None if movement is None else movement.hand
 
+    @property
+    def view_target(self) -> np.ndarray | None:
+        """What the camera frames with the character: the target under way, else the clip's first."""
+        target = self.target
+        if target is None and self.clip.targets:
+            target = self.clip.targets[0].position
+        return target
+
+    def phase(self) -> str:
+        """Where the clip is: "rest", or the phase of the movement under way, by its annotation."""
+        m = self._movement()
+        if m is None:
+            return "rest" if self.clip.movements else "no movement annotated (this format keeps poses only)"
+        if self.time < m.rise_end:
+            return f"{m.hand} hand rising (apex at {m.rise_end:.2f} s)"
+        if self.time < m.hold_end:
+            return f"{m.hand} hand holding (apex at {m.rise_end:.2f} s)"
+        return f"{m.hand} hand returning"
+
     def status(self) -> str:
-        movement = self._movement()
-        doing = "rest" if movement is None else f"{movement.hand}-hand movement"
-        return f"{self.name}: t = {self.time:.2f} / {self.clip.duration:.2f} s, {doing}"
+        from deixis.pointing import pose_pointing_angle
+
+        lines = [f"{self.name}: t = {self.time:.2f} / {self.clip.duration:.2f} s, {self.phase()}"]
+        target, hand = self.target, self.hand
+        if target is not None and hand is not None:
+            pose = self.humanoid.fk(*self.clip.sample(np.array([self.time])))
+            angle = float(pose_pointing_angle(pose, hand, target, self.rule)[0])
+            x, y, z = target
+            lines.append(f"target ({x:.2f}, {y:.2f}, {z:.2f}) m, {angle_label(self.rule)} {np.degrees(angle):.1f} deg")
+        return "\n".join(lines)
 
     def close(self) -> None:
         pass
+
+
+class Pacer:
+    """Control steps per drawn frame, so that the motion keeps to the wall clock (``clock``, seconds).
+
+    ``advance()`` (once a frame) says how many control steps of ``dt`` have come due since the last frame; the
+    first frame is the start (0 steps). One frame advances at most ``max_catch_up_s`` of motion: past that,
+    the time this machine could not simulate is let go (the motion then runs slower than real time, and
+    ``real_time_factor`` says so) rather than made up in a burst. ``wait()`` sleeps until the next step is due.
+    """
+
+    def __init__(self, dt: float, max_catch_up_s: float = 1.0, clock=time.perf_counter, window_s: float = 2.0):
+        self.dt, self.clock, self.window_s = float(dt), clock, float(window_s)
+        self.max_steps = max(1, int(round(max_catch_up_s / dt)))
+        self.started: float | None = None
+        self.steps = 0  # control steps advanced
+        self.frames = 0  # frames drawn (advance calls)
+        self._lost_s = 0.0  # wall time let go while behind
+        self._recent: list[tuple[float, int]] = []  # (time, steps) of the latest frames, for the status line
+
+    def advance(self, steps: int | None = None) -> int:
+        """The control steps this frame advances (``steps``, if given, instead of the clock's: a window that is
+        not kept to real time)."""
+        now = self.clock()
+        if self.started is None:
+            self.started = now
+            n = 0
+        elif steps is not None:
+            n = steps
+        else:
+            n = int(np.floor((now - self.started - self._lost_s) / self.dt + 1e-9)) - self.steps
+            if n > self.max_steps:
+                self._lost_s += (n - self.max_steps) * self.dt
+                n = self.max_steps
+            n = max(n, 0)
+        self.steps += n
+        self.frames += 1
+        self._recent.append((now, self.steps))
+        while len(self._recent) > 2 and now - self._recent[1][0] >= self.window_s:
+            self._recent.pop(0)
+        return n
+
+    def wait(self) -> None:
+        if self.started is not None:
+            time.sleep(max(0.0, self.started + self._lost_s + (self.steps + 1) * self.dt - self.clock()))
+
+    def rates(self, recent: bool = False) -> tuple[float, float]:
+        """(frames drawn per second, real-time factor: motion seconds per wall second), over the latest
+        ``window_s`` or since the start."""
+        (t0, s0), (t1, s1) = (self._recent[0], self._recent[-1]) if recent else ((self.started, 0), self._recent[-1])
+        frames = len(self._recent) - 1 if recent else self.frames - 1
+        wall = t1 - t0
+        if wall <= 0:
+            return 0.0, 1.0
+        return frames / wall, (s1 - s0) * self.dt / wall
+
+    def status(self) -> str:
+        """The status line's clock: frames per second, and the real-time factor when the motion lags."""
+        fps, factor = self.rates(recent=True)
+        if factor >= REALTIME_ENOUGH:
+            return f"{fps:.1f} frames/s, motion in real time"
+        return f"{fps:.1f} frames/s, motion at {factor:.2f}x real time: this machine cannot simulate faster"
 
 
 def check_display() -> None:
@@ -283,6 +389,27 @@ def _aim(cam, model, data, target: np.ndarray | None) -> None:
     cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
 
 
+def launch_framed(model, data, target: np.ndarray | None, **kwargs):
+    """MuJoCo's passive viewer on ``model`` and ``data``, its camera aimed (``view_camera``) before the window
+    draws its first frame. The viewer makes its camera itself (``mujoco.MjvCamera()``, looking at the origin from
+    2 m: a close-up of the legs) and starts drawing before ``launch_passive`` returns; a software GL then shows
+    that frame for a second. So the camera it makes is, for the launch only, one already aimed."""
+    import mujoco
+    import mujoco.viewer
+
+    cam = mujoco.MjvCamera()
+    _aim(cam, model, data, target)
+    make = mujoco.MjvCamera
+    mujoco.MjvCamera = lambda: cam
+    try:
+        handle = mujoco.viewer.launch_passive(model, data, **kwargs)
+    finally:
+        mujoco.MjvCamera = make
+    with handle.lock():  # a viewer that made its camera otherwise is aimed now
+        _aim(handle.cam, model, data, target)
+    return handle
+
+
 def _progress(session, model, data) -> dict:
     """Where the session stands: its reward (live sessions) and the fingertip's distance to the target."""
     out: dict = {"status": session.status()}
@@ -297,11 +424,12 @@ def _progress(session, model, data) -> dict:
 def run_window(session: LiveSession | ClipPlayback, realtime: bool = True, seconds: float | None = None) -> dict:
     """Show ``session`` in MuJoCo's passive viewer until the window is closed (or after ``seconds``).
 
-    Returns a summary: frames shown, seconds, and where the session stood on the first and the last frame
-    (status line, reward, fingertip-target distance), and the camera it started with.
+    ``realtime``: the motion keeps to the wall clock (``Pacer``: each frame advances the control steps that came
+    due); otherwise every frame advances one step, as fast as the window draws. Returns a summary: frames shown,
+    seconds, motion seconds, frames per second and the real-time factor, where the session stood on the first
+    and the last frame (status line, reward, fingertip-target distance), and the camera it started with.
     """
     import mujoco
-    import mujoco.viewer
 
     from deixis.body import humanoid
     from deixis.render import add_pointing_ray, add_sphere
@@ -314,21 +442,22 @@ def run_window(session: LiveSession | ClipPlayback, realtime: bool = True, secon
     before = set(threading.enumerate())
     try:
         # MuJoCo's side panels (Tab / Shift+Tab bring them back) would cover the character and the target.
-        handle = mujoco.viewer.launch_passive(model, data, key_callback=session.handle_key,
-                                              show_left_ui=False, show_right_ui=False)
+        handle = launch_framed(model, data, None if session.view_target is None else np.array(session.view_target),
+                               key_callback=session.handle_key, show_left_ui=False, show_right_ui=False)
     except Exception as err:  # no GLFW window (or, on macOS, not started with mjpython)
         hint = " (on macOS, start it with mjpython)" if sys.platform == "darwin" else ""
         raise DeixisError(f"could not open MuJoCo's viewer window{hint}: {err}") from err
-    print(KEY_HELP, flush=True)
     window_threads = [t for t in threading.enumerate() if t not in before]
-    keys = ("\n".join(k for k, _ in KEY_TABLE), "\n".join(v for _, v in KEY_TABLE))
-    summary: dict = {"frames": 0}
+    keys = ("\n".join(k for k, _ in session.key_table), "\n".join(v for _, v in session.key_table))
+    summary: dict = {"frames": 0, "keys": [k for k, _ in session.key_table]}
+    pacer = Pacer(session.dt)
     with handle:
         aimed_at = None
-        period = session.dt
-        started = next_time = time.perf_counter()
+        qpos = session.qpos
+        started = time.perf_counter()
         while handle.is_running() and (seconds is None or time.perf_counter() - started < seconds):
-            qpos = session.step()
+            for _ in range(pacer.advance(None if realtime else 1)):
+                qpos = session.step()
             # The handle's lock is MuJoCo's (not reentrant) mutex: hold it only while changing what the window
             # draws. set_texts and sync take it themselves, so they are called outside it.
             with handle.lock():
@@ -336,10 +465,11 @@ def run_window(session: LiveSession | ClipPlayback, realtime: bool = True, secon
                 data.qvel[:] = 0.0
                 mujoco.mj_forward(model, data)
                 target = None if session.target is None else np.array(session.target, float)
-                if summary["frames"] == 0 or (target is not None and (aimed_at is None
-                                                                       or not np.allclose(target, aimed_at))):
-                    _aim(handle.cam, model, data, target)  # first frame, and each new target: both in view
-                    aimed_at = target
+                framed = None if session.view_target is None else np.array(session.view_target, float)
+                if summary["frames"] == 0 or (framed is not None and (aimed_at is None
+                                                                       or not np.allclose(framed, aimed_at))):
+                    _aim(handle.cam, model, data, framed)  # first frame, and each new target: both in view
+                    aimed_at = framed
                 scene = handle.user_scn
                 scene.ngeom = 0
                 if target is not None:
@@ -347,6 +477,8 @@ def run_window(session: LiveSession | ClipPlayback, realtime: bool = True, secon
                     if session.hand is not None:
                         add_pointing_ray(scene, data, session.hand, target, session.rule)
                 progress = _progress(session, model, data)
+            if realtime and summary["frames"] > 0:
+                progress["status"] += "\n" + pacer.status()
             if summary["frames"] == 0:
                 summary["first"] = progress
                 summary["camera"] = {"lookat": [float(v) for v in handle.cam.lookat],
@@ -357,10 +489,18 @@ def run_window(session: LiveSession | ClipPlayback, realtime: bool = True, secon
             handle.set_texts([(None, mujoco.mjtGridPos.mjGRID_TOPLEFT, progress["status"], None),
                               (None, mujoco.mjtGridPos.mjGRID_BOTTOMLEFT, *keys)])
             handle.sync()
+            if summary["frames"] == 1:
+                print(session.key_help, flush=True)  # the window is up, showing its first frame
             if realtime:
-                next_time += period
-                time.sleep(max(0.0, next_time - time.perf_counter()))
+                pacer.wait()
         summary["seconds"] = time.perf_counter() - started
+        fps, factor = pacer.rates()
+        recent_fps, recent_factor = pacer.rates(recent=True)
+        summary.update({"motion_seconds": pacer.steps * session.dt, "frames_per_second": round(fps, 3),
+                        "real_time_factor": round(factor, 4) if realtime else None,
+                        # what the status line said last: over the latest window_s
+                        "recent": {"window_s": pacer.window_s, "frames_per_second": round(recent_fps, 3),
+                                   "real_time_factor": round(recent_factor, 4) if realtime else None}})
     # Closing only asks the window's thread to stop; let it tear GLFW down before Python exits (or crashes
     # at exit: MuJoCo's render loop still running while the interpreter shuts down).
     for thread in window_threads:

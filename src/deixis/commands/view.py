@@ -21,8 +21,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seconds", type=float, default=None, metavar="S",
                    help="close the window by itself after S seconds (demos, scripted checks)")
     p.add_argument("--report", default=None, metavar="FILE",
-                   help="write a JSON summary when the window closes: frames shown, and the status line, reward "
-                        "and fingertip-target distance on the first and the last frame")
+                   help="write a JSON summary when the window closes: frames shown, frames per second, the "
+                        "real-time factor (motion seconds per wall second), and the status line, reward and "
+                        "fingertip-target distance on the first and the last frame")
     p.add_argument("--force", action="store_true", help="replace --report if it exists")
     p.set_defaults(func=run)
 
