@@ -68,7 +68,7 @@ def test_export_command_writes_refuses_and_fails_in_one_line(tmp_path, capsys):
     out = tmp_path / "tmp" / "x.onnx"
     assert main(["export", "dm4", "--onnx", str(out)]) == 0
     assert out.is_file() and sidecar_path(out).is_file()
-    assert sorted(p.name for p in out.parent.iterdir()) == ["x.onnx", "x.onnx.json"]  # no temporary left
+    assert sorted(p.name for p in out.parent.iterdir()) == ["x.onnx", "x.onnx.json", "x.state.onnx", "x.xml"]  # no temporary left
     assert "wrote" in capsys.readouterr().out
     before = out.read_bytes()
 
@@ -119,3 +119,129 @@ def test_exported_graph_drives_the_simulator_like_torch(tmp_path):
     (torch_reward, torch_qpos), (onnx_reward, onnx_qpos) = finals
     assert torch_reward > 0.4  # it points
     assert abs(onnx_reward - torch_reward) < 1e-3 and np.abs(onnx_qpos - torch_qpos).max() < 1e-3
+
+
+# ----- the bundle: the state graph, the MJCF, and a controller without deixis ---------------------------
+BLOCKER = """
+import importlib.abc, sys
+
+class Blocked(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("torch", "deixis"):
+            raise ImportError(f"{name} is blocked: this run must not need it")
+        return None
+
+sys.meta_path.insert(0, Blocked())
+"""
+
+
+@pytest.fixture(scope="module")
+def anywhere_bundle(tmp_path_factory):
+    policy = load_policy("anywhere")
+    model, sidecar = export_onnx(policy, tmp_path_factory.mktemp("bundle") / "anywhere.onnx")
+    return policy, model, sidecar
+
+
+def state_graph_follows_the_env(policy, sidecar, steps=30):
+    """Run the env with the torch policy; at every step the state graph, fed MuJoCo's state, must build the env's
+    observation and give the policy's action. Returns the worst differences (obs, action)."""
+    from deixis.evaluation.protocol import policy_env, reset_at_rest
+
+    info = json.loads(sidecar.read_text())
+    session = ort.InferenceSession(str(sidecar.parent / info["bundle"]["state_graph"]),
+                                   providers=["CPUExecutionProvider"])
+    names = [i.name for i in session.get_inputs()]
+    assert names == list(info["state_graph"]["inputs"])
+    env = policy_env(policy, 2)
+    context = np.array([[[2.0, -0.5, 1.4], [1.5, 0.3, 1.0]]] * 2) if env.n_context else None
+    obs, _ = reset_at_rest(env, np.array([[2.0, -0.9, 1.45], [1.2, 1.1, 0.9]]), ["right", "left"],
+                           np.array([1.0, 1.0]), context=context)
+    worst_obs = worst_action = 0.0
+    try:
+        for k in range(steps):
+            phys = env.physics
+            feeds = {"qpos": np.array(phys.qpos), "qvel": np.array(phys.qvel), "target": env.target,
+                     "hand": np.eye(2)[env.hand], "phase": np.minimum(k * env.control_dt / 1.0, 1.0) * np.ones((2, 1)),
+                     "context": env.context if env.n_context else None,
+                     "context_mask": env.context_mask.astype(float) if env.n_context else None}
+            action, built = session.run(None, {n: np.asarray(feeds[n], np.float64) for n in names})
+            worst_obs = max(worst_obs, float(np.abs(built - obs).max()))
+            expected = policy.act(obs)
+            worst_action = max(worst_action, float(np.abs(action - expected).max()))
+            obs, *_ = env.step(expected)
+    finally:
+        env.close()
+    return worst_obs, worst_action
+
+
+def test_the_state_graph_builds_the_observation(anywhere_bundle):
+    policy, _, sidecar = anywhere_bundle
+    obs, action = state_graph_follows_the_env(policy, sidecar)
+    print(f"anywhere: state graph vs env: obs {obs:.2g}, action {action:.2g}")
+    assert obs < 1e-5 and action < 1e-4
+
+
+@pytest.mark.parametrize("name", ["context", "dm4"])  # distractor slots and the forearm aim; the phase input
+def test_the_state_graph_takes_distractors_and_phase(name, tmp_path):
+    policy = load_policy(name)
+    _, sidecar = export_onnx(policy, tmp_path / f"{name}.onnx")
+    inputs = json.loads(sidecar.read_text())["state_graph"]["inputs"]
+    assert ("context" in inputs) == (name == "context") and ("phase" in inputs) == (name == "dm4")
+    obs, action = state_graph_follows_the_env(policy, sidecar, steps=10)
+    assert obs < 1e-5 and action < 1e-4
+
+
+def test_the_bundles_mjcf_is_the_trained_physics(anywhere_bundle, tmp_path):
+    import dataclasses
+
+    import mujoco
+
+    from deixis.export import trained_mjcf
+    from deixis.sim.physics import build_model
+
+    policy, _, sidecar = anywhere_bundle
+    info = json.loads(sidecar.read_text())
+    config = SimConfig.from_dict(policy.sim_config)
+    written = mujoco.MjModel.from_xml_path(str(sidecar.parent / info["bundle"]["mjcf"]))
+    for fraction in (config.pd_unclamped_damping, 0.4):  # the policy's own, and a share of damping moved
+        case = dataclasses.replace(config, pd_unclamped_damping=fraction)
+        ours = build_model(case.timestep, case.pd_unclamped_damping)
+        theirs = written if fraction == config.pd_unclamped_damping else mujoco.MjModel.from_xml_string(trained_mjcf(case))
+        assert theirs.opt.timestep == ours.opt.timestep
+        for field in ("dof_damping", "actuator_biasprm", "actuator_gainprm", "body_pos", "jnt_range", "body_mass"):
+            # The policy's own MJCF is the asset's text (exact); with damping moved, MjSpec writes 6 digits.
+            rtol = 1e-12 if theirs is written else 1e-5
+            np.testing.assert_allclose(getattr(theirs, field), getattr(ours, field), rtol=rtol, atol=1e-9, err_msg=field)
+
+
+def test_the_example_drives_the_character_without_torch_or_deixis(anywhere_bundle, tmp_path):
+    """examples/drive_onnx.py, run where torch and deixis cannot be imported, points as `deixis generate` does."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from deixis.body import humanoid
+    from deixis.generate import Request, generate
+
+    policy, _, sidecar = anywhere_bundle
+    blocker = tmp_path / "blocker"
+    blocker.mkdir()
+    (blocker / "sitecustomize.py").write_text(BLOCKER)
+    env = dict(os.environ, PYTHONPATH=str(blocker))
+    for module in ("torch", "deixis"):
+        probe = subprocess.run([sys.executable, "-c", f"import {module}"], env=env, capture_output=True, text=True)
+        assert probe.returncode != 0 and "is blocked" in probe.stderr, probe.stderr
+    script = Path(__file__).resolve().parent.parent / "examples" / "drive_onnx.py"
+    assert len(script.read_text().splitlines()) <= 70
+    target, out = (2.0, -0.9, 1.45), tmp_path / "tip.npy"
+    run = subprocess.run([sys.executable, str(script), str(sidecar), "--target", *map(str, target), "--seconds", "2.4",
+                          "--out", str(out)], env=env, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    theirs = np.load(out)
+    [ours] = generate(policy, [Request("ref", np.array(target), "right")], 2.4)
+    expected = ours.clip.fk().site_pos[:, humanoid().site("right_fingertip")]
+    assert theirs.shape == expected.shape == (73, 3)
+    gap = float(np.linalg.norm(theirs - expected, axis=1).max())
+    print(f"example vs deixis generate: fingertip paths apart by at most {gap:.2g} m")
+    assert gap <= 0.005 and np.linalg.norm(theirs[-1] - theirs[0]) > 0.3  # the same path, and it moved

@@ -1,10 +1,19 @@
-"""A policy as one ONNX graph, to run without deixis or torch (onnxruntime, or any ONNX runtime).
+"""A policy as an ONNX bundle, to run without deixis or torch (mujoco, numpy and onnxruntime, or any ONNX runtime).
 
-The graph takes raw observations ``obs`` (N, D) float32, exactly as the pointing environment returns them,
-normalises them as the policy does (``clip((obs - mean) / sqrt(var + eps), -clip, clip)``, in float64 like
-``Policy.act``), runs the actor and returns the deterministic action ``action`` (N, 28) float32 clipped to
-[-1, 1]. A JSON sidecar (``<file>.onnx.json``) says what the graph needs and what its output means: the
-observation layout, the action -> PD target mapping per joint, the control rate and the training record.
+``export_onnx(policy, "x.onnx")`` writes four files, each atomically:
+- ``x.onnx``: raw observations ``obs`` (N, D) float32, exactly as the pointing environment returns them,
+  normalised as the policy does (``clip((obs - mean) / sqrt(var + eps), -clip, clip)``, in float64 like
+  ``Policy.act``), the actor, and the deterministic action ``action`` (N, 28) float32 clipped to [-1, 1];
+- ``x.state.onnx``: the same policy on raw MuJoCo state: ``qpos`` (N, 35), ``qvel`` (N, 34), ``target``
+  (N, 3), ``hand`` (N, 2, one-hot, order ``HANDS``), and where the policy observes them ``phase`` (N, 1) and
+  ``context`` (N, K, 3) with ``context_mask`` (N, K), all float64. The graph builds the observation itself
+  (``StateObservation``: the humanoid's forward kinematics and body velocities from qpos and qvel, then
+  ``sim.observations``' functions' arithmetic) and returns ``action`` and the ``obs`` it built;
+- ``x.xml``: the MJCF the policy was trained on (its physics timestep, and the PD damping moved out of the
+  torque limits as ``SimConfig.pd_unclamped_damping`` says);
+- ``x.onnx.json``: the sidecar: the files, the observation (bodies in order, what each feature is, the
+  frames), the start state, the action -> PD target mapping per joint, the control loop and the training record.
+``examples/drive_onnx.py`` drives the character from the bundle with nothing else.
 
 The exporter is torch's TorchScript-based one (``torch.onnx.export(..., dynamo=False)``): the graph is a plain
 MLP (Sub, Div, Clip, Gemm, Elu), which it writes with nothing but torch, while the torch.export-based exporter
@@ -25,7 +34,7 @@ from deixis.errors import DeixisError
 from deixis.fileio import atomic_path, check_output_file
 
 SIDECAR_FORMAT = "deixis-onnx-policy"
-SIDECAR_VERSION = 1
+SIDECAR_VERSION = 2
 OPSET = 17
 INSTALL_HINT = "ONNX export needs onnx and onnxruntime: pip install 'deixis[export]' (or pip install onnx onnxruntime)"
 
@@ -45,16 +54,25 @@ def sidecar_path(onnx_path: str | Path) -> Path:
     return onnx_path.with_name(onnx_path.name + ".json")
 
 
+def bundle_paths(onnx_path: str | Path) -> dict[str, Path]:
+    """The bundle's files for ``x.onnx``: the observation graph, the state graph, the MJCF and the sidecar."""
+    onnx_path = Path(onnx_path)
+    stem = onnx_path.with_suffix("")
+    return {"onnx": onnx_path, "state": stem.with_name(stem.name + ".state.onnx"),
+            "mjcf": stem.with_name(stem.name + ".xml"), "sidecar": sidecar_path(onnx_path)}
+
+
 def check_onnx_output(path: str | Path, force: bool = False) -> tuple[Path, Path]:
-    """Refuse, before any work, an output name that is not ``*.onnx``, exists (or its sidecar does) without
-    ``force``, or cannot be written."""
+    """Refuse, before any work, an output name that is not ``*.onnx``, exists (or a file of its bundle does)
+    without ``force``, or cannot be written."""
     path = Path(path)
     if path.suffix.lower() != ".onnx":
         raise DeixisError(f"--onnx {path}: give a file name ending in .onnx")
     check_output_file(path, force=force, flag="--onnx")
-    side = sidecar_path(path)
-    check_output_file(side, force=force, flag="--onnx (its sidecar)")
-    return path, side
+    paths = bundle_paths(path)
+    for key, what in (("state", "its state graph"), ("mjcf", "its MJCF"), ("sidecar", "its sidecar")):
+        check_output_file(paths[key], force=force, flag=f"--onnx ({what})")
+    return path, paths["sidecar"]
 
 
 def _graph_module(policy):
@@ -77,6 +95,194 @@ def _graph_module(policy):
             return torch.clamp(self.mean_net(z.to(torch.float32)), -1.0, 1.0)
 
     return NormalisedActor().eval()
+
+
+def _quat_mat(q):
+    """(N, 3, 3) rotation matrices of quaternions (N, 4), w x y z, normalised first (as MuJoCo does)."""
+    import torch
+
+    q = q / torch.linalg.norm(q, dim=-1, keepdim=True)
+    w, x, y, z = q.unbind(-1)
+    rows = [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+            2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+            2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]
+    return torch.stack(rows, dim=-1).reshape(q.shape[:-1] + (3, 3))
+
+
+def _hinge_terms(axis: np.ndarray):
+    """The constants of Rodrigues' rotation about the unit ``axis``: R(q) = I + sin q K + (1 - cos q) K^2."""
+    import torch
+
+    x, y, z = np.asarray(axis, float)
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return tuple(torch.tensor(a, dtype=torch.float64) for a in (np.eye(3), k, k @ k))
+
+
+def _hinge_mat(terms, angle):
+    """(N, 3, 3) rotations by ``angle`` (N,) about a hinge's axis (``_hinge_terms``)."""
+    import torch
+
+    eye, k, k2 = terms
+    return eye + torch.sin(angle)[:, None, None] * k + (1 - torch.cos(angle))[:, None, None] * k2
+
+
+def state_observation_module(config, with_phase: bool, context_objects: int, aim: bool):
+    """A torch module: raw MuJoCo state (qpos, qvel, target, one-hot hand[, phase][, context, mask]) -> the
+    policy's observation, as ``PointingVecEnv._observe`` builds it from MuJoCo's kinematics.
+
+    Kinematics as MuJoCo's ``mj_kinematics`` (every hinge of this humanoid sits at its body's origin): a body's
+    rotation is its parent's times its own offset rotation times its hinges' in order, its origin its parent's
+    plus the parent's rotation of its offset. Velocities at body origins (world frame), as ``BatchPhysics.
+    body_velocities`` takes them from MuJoCo's cvel: the free joint's qvel is the root's linear velocity (world)
+    and angular velocity (its own frame); a hinge adds its world axis times its rate to the angular velocity;
+    a body's origin moves as its parent's origin plus the parent's angular velocity across the offset."""
+    import torch
+    from torch import nn
+
+    from deixis.body import HANDS, humanoid
+
+    h = humanoid()
+    m = h.model
+    nb = m.nbody - 1  # the world body left out
+    parents = [int(m.body_parentid[b + 1]) - 1 for b in range(nb)]
+    offsets = [torch.tensor(m.body_pos[b + 1], dtype=torch.float64) for b in range(nb)]
+    rotations = [_quat_mat(torch.tensor(m.body_quat[b + 1][None], dtype=torch.float64))[0] for b in range(nb)]
+    hinges = [[(int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j]), torch.tensor(m.jnt_axis[j], dtype=torch.float64),
+                _hinge_terms(m.jnt_axis[j]))
+               for j in range(m.njnt) if m.jnt_bodyid[j] == b + 1 and m.jnt_type[j] == 3] for b in range(nb)]
+    assert np.abs(m.jnt_pos).max() == 0.0, "the kinematics below put every hinge at its body's origin"
+    site = {name: (int(m.site_bodyid[m.site(name).id]) - 1, torch.tensor(m.site_pos[m.site(name).id],
+                                                                          dtype=torch.float64))
+            for name in ("eye", *(f"{hand}_fingertip" for hand in HANDS))}
+    arms = [h.hand_bodies(hand) for hand in HANDS]  # (elbow, wrist) per hand
+    rule = config.pointing_rule
+
+    def rotate(rot, v):  # (N, 3, 3) @ (N, 3) or a constant (3,)
+        return (rot @ (v if v.dim() == 2 else v.expand(rot.shape[0], 3))[..., None])[..., 0]
+
+    class StateObservation(nn.Module):
+        def forward(self, qpos, qvel, target, hand, *extra):  # extra: [phase][, context, context_mask]
+            phase = extra[0] if with_phase else None
+            context, context_mask = extra[-2:] if context_objects else (None, None)
+            n = qpos.shape[0]
+            pos, rot, lin, ang = [], [], [], []
+            for b in range(nb):
+                if parents[b] < 0:
+                    r = _quat_mat(qpos[:, 3:7])
+                    pos.append(qpos[:, 0:3])
+                    lin.append(qvel[:, 0:3])
+                    ang.append(rotate(r, qvel[:, 3:6]))
+                    rot.append(r)
+                    continue
+                rp, pp, wp = rot[parents[b]], pos[parents[b]], ang[parents[b]]
+                p = pp + rotate(rp, offsets[b])
+                r = rp @ rotations[b]
+                w = wp
+                for qadr, dadr, axis, terms in hinges[b]:
+                    w = w + rotate(r, axis) * qvel[:, dadr:dadr + 1]
+                    r = r @ _hinge_mat(terms, qpos[:, qadr])
+                lin.append(lin[parents[b]] + torch.linalg.cross(wp, p - pp))
+                pos.append(p)
+                rot.append(r)
+                ang.append(w)
+            body_pos, body_rot = torch.stack(pos, 1), torch.stack(rot, 1)
+            root = body_pos[:, 0]
+            # Heading frame: the root's yaw removed (cos and sin of atan2(R10, R00), without atan2).
+            r00, r10 = body_rot[:, 0, 0, 0], body_rot[:, 0, 1, 0]
+            norm = torch.sqrt(r00 * r00 + r10 * r10)
+            c, s_ = r00 / norm, r10 / norm
+            zero, one = torch.zeros_like(c), torch.ones_like(c)
+            heading = torch.stack([c, s_, zero, -s_, c, zero, zero, zero, one], -1).reshape(n, 3, 3)
+
+            def frame(v):  # (N, K, 3) world vectors -> heading frame
+                return v @ heading.transpose(1, 2)
+
+            turned = heading[:, None] @ body_rot
+            parts = [root[:, 2:3], frame(body_pos[:, 1:] - root[:, None]).reshape(n, -1),
+                     torch.cat([turned[..., :, 0], turned[..., :, 2]], -1).reshape(n, -1),
+                     frame(torch.stack(lin, 1)).reshape(n, -1), frame(torch.stack(ang, 1)).reshape(n, -1)]
+            if with_phase:
+                parts.append(phase)
+            parts += [frame((target - root)[:, None])[:, 0], hand]
+            if context_objects:
+                mask = context_mask[..., None]
+                parts.append(torch.cat([frame(context - root[:, None]) * mask, mask], -1).reshape(n, -1))
+            if aim:
+                if rule == "forearm":
+                    points = [(body_pos[:, e], body_pos[:, w_]) for e, w_ in arms]
+                else:
+                    b, local = site["eye"]
+                    eye = body_pos[:, b] + rotate(body_rot[:, b], local)
+                    points = []
+                    for name in (f"{hand_}_fingertip" for hand_ in HANDS):
+                        b, local = site[name]
+                        points.append((eye, body_pos[:, b] + rotate(body_rot[:, b], local)))
+                origin = sum(hand[:, k:k + 1] * points[k][0] for k in range(len(HANDS)))
+                tip = sum(hand[:, k:k + 1] * points[k][1] for k in range(len(HANDS)))
+                vectors = torch.stack([tip - origin, target - tip], 1)
+                length = torch.linalg.norm(vectors, dim=-1, keepdim=True)
+                units = torch.where(length > 1e-9, vectors / torch.clamp(length, min=1e-9), torch.zeros_like(vectors))
+                parts.append(frame(units).reshape(n, -1))
+            return torch.cat(parts, 1)
+
+    return StateObservation()
+
+
+def _state_graph_module(policy, config):
+    """qpos, qvel, target, hand[, phase][, context, context_mask] -> (action, obs): the observation built in
+    the graph, then the normalised actor."""
+    from torch import nn
+
+    from deixis.sim.observations import observation_layout
+
+    layout = policy.obs_layout
+    observe = state_observation_module(config, "phase" in layout, config.context_objects or 0, "aim" in layout)
+    actor = _graph_module(policy)
+    assert list(observation_layout("phase" in layout, config.context_objects or 0, "aim" in layout)) == list(layout)
+
+    class StatePolicy(nn.Module):
+        def __init__(self) -> None:
+            super().__init__()
+            self.observe, self.actor = observe, actor
+
+        def forward(self, *inputs):
+            obs = self.observe(*inputs)
+            return self.actor(obs), obs
+
+    return StatePolicy().eval()
+
+
+def state_inputs(policy, config) -> list[str]:
+    """The state graph's inputs, in order."""
+    names = ["qpos", "qvel", "target", "hand"]
+    if "phase" in policy.obs_layout:
+        names.append("phase")
+    if config.context_objects:
+        names += ["context", "context_mask"]
+    return names
+
+
+def trained_mjcf(config) -> str:
+    """The humanoid's MJCF with the physics the policy trained under: ``SimConfig.timestep`` and the share of
+    PD damping moved out of the torque limits (``sim.physics.move_damping_out_of_torque_limits``)."""
+    import re
+
+    import mujoco
+
+    from deixis.body import asset_xml
+
+    xml = asset_xml()
+    fraction = config.pd_unclamped_damping or 0.0
+    if fraction:  # MjSpec writes numbers to 6 digits; without moved damping the asset's own text is kept
+        spec = mujoco.MjSpec.from_string(xml)
+        joints = {j.name: j for j in spec.joints}
+        for actuator in spec.actuators:
+            kv = -actuator.biasprm[2]
+            joints[actuator.target].damping[0] += fraction * kv
+            actuator.biasprm[2] = -(1.0 - fraction) * kv
+        spec.compile()
+        xml = spec.to_xml()
+    return re.sub(r'(<option\b[^>]*\btimestep=")[^"]*"', lambda m: f'{m[1]}{config.timestep!r}"', xml, count=1)
 
 
 def action_mapping(policy) -> dict[str, Any]:
@@ -109,15 +315,42 @@ def describe(policy, onnx_name: str) -> dict[str, Any]:
 
     from deixis.body import HANDS
 
+    from deixis.body import humanoid
+
     action, config = action_mapping(policy)
     normalizer = policy.normalizer
     meta = policy.meta
     training = meta.get("training") or {}
     env = training.get("environment", {})
     layout = [{"name": name, "start": s.start, "stop": s.stop} for name, s in policy.obs_layout.items()]
+    h = humanoid()
+    files = {k: p.name for k, p in bundle_paths(onnx_name).items()}
+    inputs = state_inputs(policy, config)
+    state_shapes = {"qpos": (["batch", 35], "MjData.qpos: root position (m), root quaternion w x y z, 28 hinge angles"),
+                    "qvel": (["batch", 34], "MjData.qvel: root linear velocity (world), root angular velocity (the "
+                                            "root's frame), 28 hinge rates"),
+                    "target": (["batch", 3], "the target, world frame (m)"),
+                    "hand": (["batch", 2], f"one-hot pointing hand, order {list(HANDS)}"),
+                    "phase": (["batch", 1], "control steps taken x control_dt / episode seconds, clipped to [0, 1]"),
+                    "context": (["batch", config.context_objects, 3], "distractors, world frame (m)"),
+                    "context_mask": (["batch", config.context_objects], "1 for a distractor in its slot, 0 for an "
+                                                                       "empty slot")}
+    rest = h.qpos(*h.standing_root(), h.rest_pose())
     return {
         "format": SIDECAR_FORMAT, "version": SIDECAR_VERSION,
         "model": onnx_name,
+        "bundle": {"observation_graph": files["onnx"], "state_graph": files["state"], "mjcf": files["mjcf"],
+                   "sidecar": files["sidecar"],
+                   "example": "examples/drive_onnx.py in the deixis repository (mujoco, numpy and onnxruntime only)"},
+        "state_graph": {
+            "inputs": {k: {"dtype": "float64", "shape": state_shapes[k][0], "meaning": state_shapes[k][1]}
+                       for k in inputs},
+            "outputs": {"action": {"dtype": "float32", "shape": ["batch", action["size"]], "range": [-1.0, 1.0]},
+                        "obs": {"dtype": "float64", "shape": ["batch", policy.obs_size],
+                                "meaning": "the observation the graph built (the observation graph's input)"}},
+        },
+        "start": {"qpos": [float(v) for v in rest], "qvel": "zeros", "ctrl": "qpos[7:] (hold the rest pose)",
+                  "meaning": "the standing rest pose every deixis rollout starts from; the target is shown at once"},
         "inputs": {"obs": {"dtype": "float32", "shape": ["batch", policy.obs_size],
                            "meaning": "raw observations, as deixis's PointingVecEnv returns them (not normalised)"}},
         "outputs": {"action": {"dtype": "float32", "shape": ["batch", action["size"]], "range": [-1.0, 1.0],
@@ -131,14 +364,41 @@ def describe(policy, onnx_name: str) -> dict[str, Any]:
                       "relative to the root (m); phase (deepmimic policies only) = elapsed / clip duration; aim (sim "
                       "observe_aim policies only): the unit pointing ray (origin -> tip under the sim's pointing_rule) "
                       "and the unit direction tip -> target",
+            "bodies": list(h.body_names),
+            "features": {
+                "root_height": "the root body's z (m)",
+                "body_pos": "bodies[1:] (the root left out) minus the root's position, rotated into the heading "
+                            "frame, x y z per body",
+                "body_rot": "every body's rotation matrix R (MjData.xmat) left-multiplied by the heading rotation H; "
+                            "per body its first column (the body's x axis) then its third (z axis): 6 numbers",
+                "body_linvel": "every body's origin's linear velocity (world; MuJoCo's cvel moved from the subtree "
+                               "centre of mass to the body origin), rotated by H",
+                "body_angvel": "every body's angular velocity (world), rotated by H",
+                "phase": "deepmimic policies: control steps taken x control_dt / episode seconds, clipped to [0, 1]",
+                "target": "target minus the root's position, rotated by H",
+                "hand": f"one-hot pointing hand, order {list(HANDS)}",
+                "context": "per slot: the distractor minus the root's position, rotated by H, times the mask bit; "
+                           "then the mask bit",
+                "aim": f"pointing rule {config.pointing_rule}: the unit ray origin -> tip "
+                       f"({'elbow -> wrist bodies' if config.pointing_rule == 'forearm' else 'site eye -> site <hand>_fingertip'}) "
+                       "then the unit direction tip -> target, both rotated by H (a zero vector stays zero)",
+            },
+            "heading": "H = [[c, s, 0], [-s, c, 0], [0, 0, 1]] with c, s the cosine and sine of "
+                       "yaw = atan2(R[1, 0], R[0, 0]) of the root's rotation R: world vectors into the heading frame",
+            "pointing_rule": config.pointing_rule,
+            "sites": {name: {"body": h.body_names[int(h.model.site_bodyid[h.site(name)]) - 1],
+                             "pos": [float(v) for v in h.model.site_pos[h.site(name)]]}
+                      for name in ("eye", *(f"{hand}_fingertip" for hand in HANDS))},
             "hand_one_hot_order": list(HANDS),
         },
         "action": action,
         "control": {"rate_hz": round(1.0 / config.control_dt, 6), "control_dt_s": config.control_dt,
                     "physics_timestep_s": config.timestep, "substeps": config.substeps,
-                    "pd": "the targets are held for substeps physics steps of MuJoCo's position actuators "
-                          "(deixis/body/humanoid.xml); a fraction pd_unclamped_damping of each actuator's kv "
-                          "acts as joint damping outside its torque limit",
+                    "pd": f"the targets are held for substeps physics steps of MuJoCo's position actuators "
+                          f"({files['mjcf']}, the humanoid's MJCF with this timestep); a fraction pd_unclamped_damping "
+                          "of each actuator's kv acts as joint damping outside its torque limit (moved in the MJCF)",
+                    "loop": "from start: each control step, action = graph(state); MjData.ctrl = the PD targets of "
+                            "the action; mj_step substeps times",
                     "pd_unclamped_damping": config.pd_unclamped_damping},
         "policy": {
             "experiment": policy.name, "source": policy.source, "mode": config.mode,
@@ -160,10 +420,15 @@ def export_onnx(policy, path: str | Path, force: bool = False) -> tuple[Path, Pa
     import onnx
     import torch
 
+    from deixis.sim.config import SimConfig
+
     path, side = check_onnx_output(path, force)
+    paths = bundle_paths(path)
+    config = SimConfig.from_dict(policy.sim_config)
     module = _graph_module(policy)
     info = describe(policy, path.name)
-    with atomic_path(path) as tmp_onnx, atomic_path(side) as tmp_side:
+    with (atomic_path(path) as tmp_onnx, atomic_path(side) as tmp_side, atomic_path(paths["state"]) as tmp_state,
+          atomic_path(paths["mjcf"]) as tmp_mjcf):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # torch's notices that this exporter is deprecated
@@ -181,5 +446,31 @@ def export_onnx(policy, path: str | Path, force: bool = False) -> tuple[Path, Pa
             entry.key, entry.value = key, value
         onnx.checker.check_model(model)
         onnx.save(model, str(tmp_onnx))
+        _export_state_graph(policy, config, tmp_state, info)
+        tmp_mjcf.write_text(trained_mjcf(config))
         tmp_side.write_text(json.dumps(info, indent=1) + "\n")
     return path, side
+
+
+def _export_state_graph(policy, config, path: Path, info: dict) -> None:
+    """The state graph (``_state_graph_module``) as ONNX at ``path``."""
+    import onnx
+    import torch
+
+    names = state_inputs(policy, config)
+    k = config.context_objects or 0
+    shapes = {"qpos": (1, 35), "qvel": (1, 34), "target": (1, 3), "hand": (1, 2), "phase": (1, 1),
+              "context": (1, k, 3), "context_mask": (1, k)}
+    example = tuple(torch.zeros(shapes[n], dtype=torch.float64) for n in names)
+    example[0][:, 3] = 1.0  # a unit quaternion
+    example[3][:, 0] = 1.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.onnx.export(_state_graph_module(policy, config), example, str(path), dynamo=False, input_names=names,
+                          output_names=["action", "obs"], opset_version=OPSET,
+                          dynamic_axes={n: {0: "batch"} for n in (*names, "action", "obs")})
+    model = onnx.load(str(path))
+    model.doc_string = (f"deixis policy {policy.name} on raw MuJoCo state: {', '.join(names)} -> action (N, 28) in "
+                        f"[-1, 1] and the observation it built; see {info['bundle']['sidecar']}")
+    onnx.checker.check_model(model)
+    onnx.save(model, str(path))
