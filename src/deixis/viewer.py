@@ -333,6 +333,8 @@ class Pacer:
     def rates(self, recent: bool = False) -> tuple[float, float]:
         """(frames drawn per second, real-time factor: motion seconds per wall second), over the latest
         ``window_s`` or since the start."""
+        if not self._recent:  # no frame drawn
+            return 0.0, 1.0
         (t0, s0), (t1, s1) = (self._recent[0], self._recent[-1]) if recent else ((self.started, 0), self._recent[-1])
         frames = len(self._recent) - 1 if recent else self.frames - 1
         wall = t1 - t0
@@ -345,7 +347,7 @@ class Pacer:
         fps, factor = self.rates(recent=True)
         if factor >= REALTIME_ENOUGH:
             return f"{fps:.1f} frames/s, motion in real time"
-        return f"{fps:.1f} frames/s, motion at {factor:.2f}x real time: this machine cannot simulate faster"
+        return f"{fps:.1f} frames/s, motion at {factor:.2f}x real time: this machine cannot keep up"
 
 
 def check_display() -> None:
