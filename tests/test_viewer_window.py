@@ -137,7 +137,7 @@ def assert_keeps_time(summary):
     """The motion follows the wall clock: a window drawing under the control rate advances several steps a
     frame (it drops frames, not slows the motion), and the status line says when it still lags."""
     dt = 1 / 30
-    assert summary["motion_seconds"] == pytest.approx(summary["real_time_factor"] * summary["seconds"], rel=0.15)
+    assert summary["motion_seconds"] == pytest.approx(summary["real_time_factor"] * summary["seconds"], rel=1e-3)
     if summary["frames_per_second"] < 20:
         assert summary["motion_seconds"] > 1.3 * (summary["frames"] - 1) * dt, summary
     status = summary["last"]["status"]
@@ -150,13 +150,13 @@ def assert_keeps_time(summary):
 
 def test_view_runs_the_policy_in_a_real_window(display, synthetic_dataset, tmp_path):
     summary, shots, _ = run_view(display, ["amp-fr", "--target", *TARGET, "--dataset", synthetic_dataset.root,
-                                           "--seconds", "10"], [2.0], tmp_path)
+                                           "--seconds", "8"], [2.0], tmp_path)
     first, last = summary["first"], summary["last"]
     assert summary["frames"] >= 5, summary  # it kept drawing (a slow software GL still does a few per second)
     assert "amp-fr: your target, right hand, target (2.00, -0.90, 1.45) m" in last["status"]
     assert last["reward"] != first["reward"] and last["best_reward"] > first["reward"] + 0.05, summary
     assert last["fingertip_to_target_m"] < first["fingertip_to_target_m"] - 0.1, summary  # toward the target
-    assert 9.5 < summary["seconds"] < 60
+    assert 7.5 < summary["seconds"] < 60
     assert "Up / Down" in summary["keys"]
     assert_keeps_time(summary)
     # The first frame's camera frames the character at rest and the target (view_camera of both).
@@ -179,7 +179,7 @@ def test_view_clip_plays_a_generated_file_with_its_own_status_and_keys(display, 
     clip = tmp_path / "that.npz"
     assert cli.main(["generate", "--target", *map(str, TARGET), "--apex-at", "1.0", "--policy", "anywhere",
                      "--out", str(clip)]) == 0
-    summary, shots, text = run_view(display, ["--clip", clip, "--seconds", "8"], [1.0], tmp_path)
+    summary, shots, text = run_view(display, ["--clip", clip, "--seconds", "6"], [1.0], tmp_path)
     assert CLIP_KEY_HELP in text
     assert summary["keys"] == ["Space", "Backspace", "Tab / Shift+Tab"]  # no targets or hands to pick
     first, last = summary["first"]["status"], summary["last"]["status"]

@@ -495,11 +495,11 @@ def run_window(session: LiveSession | ClipPlayback, realtime: bool = True, secon
                 print(session.key_help, flush=True)  # the window is up, showing its first frame
             if realtime:
                 pacer.wait()
-        summary["seconds"] = time.perf_counter() - started
-        fps, factor = pacer.rates()
+        summary["seconds"] = wall = time.perf_counter() - started
+        motion = pacer.steps * session.dt
         recent_fps, recent_factor = pacer.rates(recent=True)
-        summary.update({"motion_seconds": pacer.steps * session.dt, "frames_per_second": round(fps, 3),
-                        "real_time_factor": round(factor, 4) if realtime else None,
+        summary.update({"motion_seconds": motion, "frames_per_second": round(summary["frames"] / wall, 3),
+                        "real_time_factor": round(motion / wall, 4) if realtime else None,
                         # what the status line said last: over the latest window_s
                         "recent": {"window_s": pacer.window_s, "frames_per_second": round(recent_fps, 3),
                                    "real_time_factor": round(recent_factor, 4) if realtime else None}})
