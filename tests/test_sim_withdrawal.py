@@ -153,3 +153,51 @@ def test_a_targets_csv_may_give_each_row_its_hold(tmp_path):
     path.write_text("name,x,y,z,hold\na,2,-0.9,1.45,99\n")
     with pytest.raises(FormatError, match="line 2: hold 99 s of 'a' must be between 0 and 60 s"):
         read_targets_csv(path)
+
+
+def test_the_live_session_retracts_on_the_delete_key_and_says_why_when_it_cannot():
+    from deixis.body import wrist_positions
+    from deixis.rl.policy import load_policy
+    from deixis.viewer import KEY_DELETE, WITHDRAW_KEY, Goal, LiveSession
+
+    target = np.array([1.5, -0.5, 0.7])
+    session = LiveSession(ApexThenRest(target), [Goal(target, "right", "low")], episode_s=6.0)
+    try:
+        assert WITHDRAW_KEY in session.key_table and "Delete" in session.key_help
+        for _ in range(30):
+            session.step()
+        rest = wrist_positions(humanoid().rest_pose()[None], "right")[0]
+        out = np.linalg.norm(wrist_positions(session.qpos[None, 7:], "right")[0] - rest)
+        assert session.state == "pointing" and out > 0.15
+        session.handle_key(KEY_DELETE)
+        session.step()
+        assert session.state == "retracting" and not session.env.target_present()[0]
+        for _ in range(45):
+            session.step()
+        assert np.linalg.norm(wrist_positions(session.qpos[None, 7:], "right")[0] - rest) < 0.05
+        session.handle_key(0xFF)  # an unbound key changes nothing
+        session.step()
+        assert session.state == "retracting"
+    finally:
+        session.close()
+    blind = LiveSession(load_policy("dm4"), [Goal(target, "right", "low")])
+    try:
+        assert WITHDRAW_KEY not in blind.key_table
+        blind.withdraw()
+        blind.step()
+        assert blind.state == "pointing" and "dm4 cannot retract" in blind.status()
+    finally:
+        blind.close()
+
+
+def test_the_browser_viewer_reads_the_withdrawal_out():
+    pytest.importorskip("viser")
+    from deixis.serve import BrowserViewer
+
+    viewer = BrowserViewer("dm4", port=0, target=np.array([2.0, -0.9, 1.45]))  # not started: no server, no thread
+    try:
+        viewer.session.withdraw()
+        viewer.session.step()
+        assert "dm4 cannot retract: it was not trained to see a withdrawal" in viewer.readout_text()
+    finally:
+        viewer.session.close()

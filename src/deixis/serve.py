@@ -267,7 +267,13 @@ class BrowserViewer:
         self.hand_picker = gui.add_dropdown("Hand", HANDS, initial_value=self.hand_choice)
         self.policy_picker = gui.add_dropdown("Policy", tuple(self.policy_names), initial_value=self.policy_name)
         self.ghost_box = gui.add_checkbox("Ghost: nearest recorded movement", initial_value=self.ghost_on)
+        # Withdrawing the target: the character retracts (policies that see withdrawals; others say why not)
+        self.withdraw_button = gui.add_button("Withdraw the target (retract)")
         self.readout = gui.add_markdown("starting ...")
+
+        @self.withdraw_button.on_click
+        def _(_event) -> None:
+            self.session.withdraw()
 
         @self.hand_picker.on_update
         def _(_event) -> None:
@@ -295,12 +301,12 @@ class BrowserViewer:
 
     def readout_text(self) -> str:
         s = self.session
-        state = "fell, restarting" if s.fell else "pointing"
+        state = "fell, restarting" if s.fell else s.state
         x, y, z = s.target
         return (f"**{s.policy.name}**, {s.hand} hand, {state}  \n"
                 f"target ({x:.2f}, {y:.2f}, {z:.2f}) m  \n"
                 f"{angle_label(s.rule)} **{np.degrees(s.angle):.1f}°**  \n"
-                f"pointing reward **{s.reward:.3f}** (best {s.best_reward:.3f})")
+                f"pointing reward **{s.reward:.3f}** (best {s.best_reward:.3f})" + (f"  \n{s.note}" if s.note else ""))
 
     # ----- the ghost ------------------------------------------------------------------------------
     def _update_ghost(self) -> None:

@@ -34,6 +34,9 @@ REALTIME_ENOUGH = 0.95
 # GLFW key codes, as MuJoCo's viewer passes them to key_callback. Letters are avoided: MuJoCo's viewer already
 # binds most of them to its rendering flags.
 KEY_SPACE, KEY_ENTER, KEY_BACKSPACE, KEY_RIGHT, KEY_LEFT, KEY_DOWN, KEY_UP = 32, 257, 259, 262, 263, 264, 265
+KEY_DELETE = 261
+#: The key that withdraws the target, listed only for a policy that sees withdrawals (it then retracts).
+WITHDRAW_KEY = ("Delete", "withdraw the target (retract)")
 #: Random targets (Enter) are drawn from this box in the character's frame (m): in front, at pointing heights.
 RANDOM_TARGET_BOX = ((1.0, 2.5), (-1.5, 1.5), (0.5, 2.0))
 
@@ -50,7 +53,9 @@ class Goal:
 class LiveSession:
     """One humanoid driven by ``policy`` from the rest pose toward the current goal. An episode lasts
     ``episode_s``; it then holds ``hold_s`` and starts again. Keys (``handle_key``) change goal, hand or pause;
-    ``set_target`` (any thread) gives a new goal.
+    ``set_target`` (any thread) gives a new goal. For a policy that sees the target's withdrawal
+    (``sim.observe_withdrawal``), ``withdraw`` (any thread; the Delete key) withdraws the target of the running
+    episode: the character retracts to rest; a new target (or a restart) makes one stand again.
 
     With ``follow=True`` (the browser viewer) a new target changes the goal of the running episode in place, so
     the character turns from where it is toward it, and the episode does not end (unless the character falls:
@@ -82,6 +87,14 @@ class LiveSession:
         self._pending: list[int] = []  # keys arrive on the window's thread; they are applied in step()
         self._new_goal: Goal | None = None  # the latest set_target (drags send many; only the last counts)
         self._goal_lock = threading.Lock()
+        from deixis.evaluation.protocol import observes_withdrawal
+
+        self.can_withdraw = observes_withdrawal(policy)
+        if self.can_withdraw:
+            self.key_table = KEY_TABLE[:-1] + (WITHDRAW_KEY,) + KEY_TABLE[-1:]
+            self.key_help = KEY_HELP + "   Delete: withdraw the target"
+        self.note = ""  # a one-off remark for the status line (why a key did nothing)
+        self._withdraw_now = False
         self.restart()
 
     def restart(self) -> None:
@@ -93,6 +106,8 @@ class LiveSession:
         self.best_reward = self.reward
         self.ended_for = -1  # control steps since the episode ended; -1 while it runs
         self.fell = False
+        self.withdrawn = False
+        self.note = ""
 
     def handle_key(self, key: int) -> None:
         self._pending.append(int(key))
@@ -110,10 +125,16 @@ class LiveSession:
         with self._goal_lock:
             self._new_goal = Goal(target, hand, label)
 
+    def withdraw(self) -> None:
+        """Withdraw the current target from the next step on (any thread): a policy that sees withdrawals
+        retracts; for any other the status line says why nothing happens."""
+        self._withdraw_now = True
+
     def _retarget(self, goal: Goal) -> None:
         self.goal = goal
         if self.follow and self.ended_for < 0:  # the running episode turns toward the new goal
             self.obs = self.env.set_goal(goal.target, goal.hand)
+            self.withdrawn = False
             start = self.env.evaluate_rewards()
             self.reward, self.angle = float(start["reward_pointing"][0]), float(start["pointing_angle"][0])
             self.best_reward = self.reward
@@ -133,6 +154,9 @@ class LiveSession:
             self.goal = Goal(target, "left" if target[1] > 0 else "right", "random target")
         elif key in (KEY_LEFT, KEY_RIGHT):
             self.goal = Goal(self.goal.target, "left" if key == KEY_LEFT else "right", self.goal.label)
+        elif key == KEY_DELETE:
+            self.withdraw()
+            return
         elif key != KEY_BACKSPACE:
             return
         self.restart()
@@ -145,6 +169,13 @@ class LiveSession:
             goal, self._new_goal = self._new_goal, None
         if goal is not None:
             self._retarget(goal)
+        if self._withdraw_now:
+            self._withdraw_now = False
+            if not self.can_withdraw:
+                self.note = f"{self.policy.name} cannot retract: it was not trained to see a withdrawal"
+            elif self.ended_for < 0 and not self.withdrawn:
+                self.obs = self.env.withdraw()
+                self.withdrawn = True
         if self.paused:
             return self.qpos
         if self.ended_for >= 0:
@@ -180,10 +211,22 @@ class LiveSession:
 
     def status(self) -> str:
         x, y, z = self.goal.target
-        state = "paused" if self.paused else "fell" if self.fell else "holding" if self.ended_for >= 0 else "pointing"
+        state = self.state
+        note = f"\n{self.note}" if self.note else ""
         return (f"{self.policy.name}: {self.goal.label}, {self.goal.hand} hand, target ({x:.2f}, {y:.2f}, {z:.2f}) m\n"
                 f"{state}: reward {self.reward:.3f} (best {self.best_reward:.3f}), "
-                f"{angle_label(self.rule)} {np.degrees(self.angle):.1f} deg")
+                f"{angle_label(self.rule)} {np.degrees(self.angle):.1f} deg{note}")
+
+    @property
+    def state(self) -> str:
+        """paused, fell, holding (the episode's end), retracting (its target withdrawn) or pointing."""
+        if self.paused:
+            return "paused"
+        if self.fell:
+            return "fell"
+        if self.ended_for >= 0:
+            return "holding"
+        return "retracting" if self.withdrawn else "pointing"
 
     def close(self) -> None:
         self.env.close()
