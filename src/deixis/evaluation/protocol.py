@@ -405,6 +405,18 @@ def robust_stats(values) -> dict[str, float]:
             "median": float(np.median(v)), "p90": float(np.percentile(v, 90)), "n": int(len(v))}
 
 
+def seed_stats(values) -> dict:
+    """``robust_stats`` of a metric over runs (seeds), with the Student-t 95% interval of its mean (``ci95``;
+    None for a single run): with 3-5 seeds a normal or bootstrap interval would be too narrow."""
+    from scipy import stats
+
+    out: dict = robust_stats(values)
+    n = out["n"]
+    half = stats.t.ppf(0.975, n - 1) * out["sd"] / np.sqrt(n) if n > 1 else None
+    out["ci95"] = None if half is None else [out["mean"] - float(half), out["mean"] + float(half)]
+    return out
+
+
 def spans_space(episodes: list[EvalEpisode]) -> bool:
     """Whether some episode's target is outside the front quadrants (then evaluation reports per quadrant)."""
     return any(not quadrant(ep.target).startswith("front") for ep in episodes)
