@@ -22,6 +22,7 @@ TARGET_SOURCES = ("clip", "region", "space")
 HAND_CHOICES = ("clip", "right", "left", "random", "side")
 CONTEXT_MODES = ("separation", "clutter")
 PRECISION_RAYS = ("rule", "observer")
+BACKENDS = ("c", "warp")
 MAX_CONTEXT_OBJECTS = 16
 
 
@@ -38,6 +39,9 @@ class SimConfig:
     timestep: float = 1.0 / 240.0
     substeps: int = 8  # control period = timestep * substeps (1/30 s by default)
     nthread: int = 1  # threads of MuJoCo's batch pool (0 = all CPUs)
+    # "c": MuJoCo's C engine on the CPU (mujoco.batch); "warp": MuJoCo Warp (mujoco-warp, float32) on Warp's
+    # default device, a GPU where there is one, else the CPU. Observations, rewards and resets are the same code.
+    backend: str = "c"
     # Fraction of each PD actuator's damping kv moved out of its torque limit into the joint's passive damping:
     # the torque becomes clip(kp e - (1 - f) kv v, +-limit) - f kv v, the same as today (f = 0) until a joint
     # saturates. Why: MuJoCo's implicit integrators drop a saturated actuator's kv from the implicit step, so a
@@ -157,7 +161,8 @@ class SimConfig:
     }
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
         "mode": MODES, "target_source": TARGET_SOURCES, "hand": HAND_CHOICES, "pointing_variant": REWARD_VARIANTS,
-        "pointing_rule": RULES, "context_mode": CONTEXT_MODES, "precision_ray": PRECISION_RAYS, "context_viewpoint": tuple(VIEWPOINTS)}
+        "pointing_rule": RULES, "context_mode": CONTEXT_MODES, "precision_ray": PRECISION_RAYS, "context_viewpoint": tuple(VIEWPOINTS),
+        "backend": BACKENDS}
 
     def __post_init__(self) -> None:
         for name, allowed in self.CHOICES.items():
@@ -233,4 +238,4 @@ def _number_list(value: Any, accept, allow_empty: bool) -> tuple[float, ...] | N
     return tuple(float(v) for v in value)
 
 
-__all__ = ["SimConfig", "MODES", "TARGET_SOURCES", "HAND_CHOICES", "CONTEXT_MODES", "MAX_CONTEXT_OBJECTS"]
+__all__ = ["SimConfig", "BACKENDS", "MODES", "TARGET_SOURCES", "HAND_CHOICES", "CONTEXT_MODES", "MAX_CONTEXT_OBJECTS"]

@@ -30,7 +30,7 @@ from deixis.sim.goals import sample_space_targets, side_hands
 from deixis.sim.observations import (aim_observation, context_observation, end_effector_positions,
                                      goal_observation, joint_rotations, joint_velocity_vector, observation_dim,
                                      observation_layout, state_observation)
-from deixis.sim.physics import BatchPhysics
+from deixis.sim.physics import make_physics
 from deixis.sim.reference import END_EFFECTOR_INDICES, ReferenceBank
 
 INIT_CHOICES = ("rsi", "start", "rest")
@@ -101,7 +101,7 @@ class PointingVecEnv(VectorEnv):
         self.with_phase = cfg.mode == "deepmimic"
         self.reference = ReferenceBank(list(clips)) if clips else None
         self.actions = ActionMap(cfg.action_widen)
-        self.physics = BatchPhysics(num_envs, cfg.timestep, cfg.substeps, cfg.nthread, cfg.pd_unclamped_damping)
+        self.physics = make_physics(num_envs, cfg)
         self.control_dt = cfg.control_dt
         self.n_context = cfg.context_objects
         self.layout = observation_layout(self.with_phase, self.n_context, cfg.observe_aim)

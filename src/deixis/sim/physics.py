@@ -1,4 +1,5 @@
-"""Batched physics: N humanoid simulations stepped together on MuJoCo's thread pool (``mujoco.batch``).
+"""Batched physics: N humanoid simulations stepped together on MuJoCo's thread pool (``mujoco.batch``), or on
+MuJoCo Warp (``sim.backend: warp``, ``deixis.sim.warp_physics``) behind the same ``Physics`` interface.
 
 ``BatchPhysics`` owns one persistent ``mujoco.batch.Batch`` (one MjData per simulation, GIL released while
 stepping) and exposes live (N, ...) numpy views of the state and of the kinematics the environment reads.
@@ -65,7 +66,92 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-class BatchPhysics:
+def make_physics(n: int, config) -> Physics:
+    """The batched physics of a ``SimConfig``: MuJoCo's C engine (``BatchPhysics``) or MuJoCo Warp."""
+    if config.backend == "warp":
+        from deixis.sim.warp_physics import WarpPhysics
+
+        return WarpPhysics(n, config.timestep, config.substeps, config.pd_unclamped_damping)
+    return BatchPhysics(n, config.timestep, config.substeps, config.nthread, config.pd_unclamped_damping)
+
+
+class Physics:
+    """What the environment reads of N simulations, from (N, ...) arrays that a backend keeps current: the
+    state (``qpos``, ``qvel``, ``ctrl``), body poses and velocities, sites and the floor-contact test."""
+
+    model: mujoco.MjModel
+    n: int
+    qpos: np.ndarray
+    qvel: np.ndarray
+    ctrl: np.ndarray
+    site_pos: np.ndarray
+    _xpos: np.ndarray
+    _xmat: np.ndarray
+    _cvel: np.ndarray
+    _subtree_com: np.ndarray
+    _geom_xpos: np.ndarray
+    _geom_xmat: np.ndarray
+    _floor_geoms: dict[str, np.ndarray]
+
+    def set_state(self, ids: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def step(self, ctrl: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+    # ----- kinematics (world frame, world body excluded) ------------------------------------------
+    @property
+    def body_pos(self) -> np.ndarray:
+        return self._xpos[:, 1:]
+
+    @property
+    def body_rot(self) -> np.ndarray:
+        return self._xmat[:, 1:].reshape(self.n, -1, 3, 3)
+
+    def body_velocities(self, rows: slice | np.ndarray = slice(None)) -> tuple[np.ndarray, np.ndarray]:
+        """(linear at each body origin, angular), both (n, 15, 3) world frame, from MuJoCo's com-based cvel."""
+        cvel = self._cvel[rows, 1:]
+        ang, lin_c = cvel[..., :3], cvel[..., 3:]
+        # cvel's linear part is the velocity of the point at the subtree COM of the tree's root body.
+        offset = self._xpos[rows, 1:] - self._subtree_com[rows, 1:2]
+        return lin_c + _cross(ang, offset), ang
+
+    @property
+    def com(self) -> np.ndarray:
+        """Whole-body centre of mass (N, 3): the pelvis subtree is the whole character."""
+        return self._subtree_com[:, 1]
+
+    def _collision_geoms(self) -> dict[str, np.ndarray]:
+        """Non-foot geoms and the constant parts of their lowest-point extent below their centre."""
+        m = self.model
+        foot_bodies = {m.body(name).id for name in ("right_ankle", "left_ankle")}
+        ids = np.array([g for g in range(m.ngeom) if m.geom_bodyid[g] not in foot_bodies and m.geom_bodyid[g] != 0])
+        kind, size = np.array(m.geom_type[ids]), np.array(m.geom_size[ids])
+        supported = (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_BOX)
+        if not np.isin(kind, supported).all():
+            raise ValueError("floor-contact test supports sphere, capsule and box geoms only")
+        capsule = kind == mujoco.mjtGeom.mjGEOM_CAPSULE
+        box = kind == mujoco.mjtGeom.mjGEOM_BOX
+        radius = np.where(box, 0.0, size[:, 0])  # spheres and capsules
+        return {"ids": ids, "radius": radius + np.array(m.geom_margin[ids]),
+                "half_length": np.where(capsule, size[:, 1], 0.0), "box": np.flatnonzero(box),
+                "box_size": size[box]}
+
+    def non_foot_floor_contact(self, margin: float) -> np.ndarray:
+        """(N,) True where any geom not on a foot is within ``margin`` of the floor plane."""
+        g = self._floor_geoms
+        z = self._geom_xpos[:, g["ids"], 2]
+        # Row 2 of a geom's rotation holds the world-z components of its local axes.
+        zrow = self._geom_xmat[:, g["ids"], 6:9]
+        extent = g["radius"] + g["half_length"] * np.abs(zrow[..., 2])
+        if len(g["box"]):
+            extent[:, g["box"]] += np.sum(g["box_size"] * np.abs(zrow[:, g["box"]]), axis=-1)
+        return np.any(z - extent < margin, axis=1)
+
+class BatchPhysics(Physics):
     """N simulations of the humanoid; ``step(ctrl)`` runs ``substeps`` mj_steps for each on ``nthread`` threads
     (``unclamped_damping``: see ``build_model``)."""
 
@@ -119,55 +205,6 @@ class BatchPhysics:
 
     def _warning_count(self) -> np.ndarray:
         return self._warnings[:, :, 1].sum(axis=1).astype(np.int64)
-
-    # ----- kinematics (world frame, world body excluded) ------------------------------------------
-    @property
-    def body_pos(self) -> np.ndarray:
-        return self._xpos[:, 1:]
-
-    @property
-    def body_rot(self) -> np.ndarray:
-        return self._xmat[:, 1:].reshape(self.n, -1, 3, 3)
-
-    def body_velocities(self, rows: slice | np.ndarray = slice(None)) -> tuple[np.ndarray, np.ndarray]:
-        """(linear at each body origin, angular), both (n, 15, 3) world frame, from MuJoCo's com-based cvel."""
-        cvel = self._cvel[rows, 1:]
-        ang, lin_c = cvel[..., :3], cvel[..., 3:]
-        # cvel's linear part is the velocity of the point at the subtree COM of the tree's root body.
-        offset = self._xpos[rows, 1:] - self._subtree_com[rows, 1:2]
-        return lin_c + _cross(ang, offset), ang
-
-    @property
-    def com(self) -> np.ndarray:
-        """Whole-body centre of mass (N, 3): the pelvis subtree is the whole character."""
-        return self._subtree_com[:, 1]
-
-    def _collision_geoms(self) -> dict[str, np.ndarray]:
-        """Non-foot geoms and the constant parts of their lowest-point extent below their centre."""
-        m = self.model
-        foot_bodies = {m.body(name).id for name in ("right_ankle", "left_ankle")}
-        ids = np.array([g for g in range(m.ngeom) if m.geom_bodyid[g] not in foot_bodies and m.geom_bodyid[g] != 0])
-        kind, size = np.array(m.geom_type[ids]), np.array(m.geom_size[ids])
-        supported = (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_BOX)
-        if not np.isin(kind, supported).all():
-            raise ValueError("floor-contact test supports sphere, capsule and box geoms only")
-        capsule = kind == mujoco.mjtGeom.mjGEOM_CAPSULE
-        box = kind == mujoco.mjtGeom.mjGEOM_BOX
-        radius = np.where(box, 0.0, size[:, 0])  # spheres and capsules
-        return {"ids": ids, "radius": radius + np.array(m.geom_margin[ids]),
-                "half_length": np.where(capsule, size[:, 1], 0.0), "box": np.flatnonzero(box),
-                "box_size": size[box]}
-
-    def non_foot_floor_contact(self, margin: float) -> np.ndarray:
-        """(N,) True where any geom not on a foot is within ``margin`` of the floor plane."""
-        g = self._floor_geoms
-        z = self._geom_xpos[:, g["ids"], 2]
-        # Row 2 of a geom's rotation holds the world-z components of its local axes.
-        zrow = self._geom_xmat[:, g["ids"], 6:9]
-        extent = g["radius"] + g["half_length"] * np.abs(zrow[..., 2])
-        if len(g["box"]):
-            extent[:, g["box"]] += np.sum(g["box_size"] * np.abs(zrow[:, g["box"]]), axis=-1)
-        return np.any(z - extent < margin, axis=1)
 
     def close(self) -> None:
         self.batch = None
