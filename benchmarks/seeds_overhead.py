@@ -34,6 +34,29 @@ def timed(args: list[str]) -> float:
     return time.perf_counter() - start
 
 
+def ray_fixed_costs() -> dict[str, float]:
+    """Seconds to start a local Ray cluster, and to import deixis' trainer (torch, MuJoCo) in a fresh worker."""
+    code = """
+import json, time
+t = time.perf_counter()
+import ray
+ray.init(include_dashboard=False, logging_level="ERROR", log_to_driver=False)
+started = time.perf_counter() - t
+
+@ray.remote
+def imports():
+    t = time.perf_counter()
+    import deixis.multirun, deixis.training.trainer, deixis.evaluation.training_check
+    return time.perf_counter() - t
+
+print(json.dumps({"ray_init": started, "worker_imports": ray.get(imports.remote())}))
+ray.shutdown()
+"""
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, cwd=ROOT,
+                         env={**os.environ, "PYTHONPATH": str(ROOT / "src")}).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", default="quick")
@@ -49,12 +72,14 @@ def main() -> None:
             times["seeds_on_ray"].append(timed(["train", args.config, "--seeds", "0-2", "--out", str(base / "ray")]))
             times["seeds_sequential"].append(timed(["train", args.config, "--seeds", "0-2", "--sequential",
                                                     "--out", str(base / "sequential")]))
+            for key, value in ray_fixed_costs().items():
+                times.setdefault(key, []).append(value)
             print({k: round(v[-1], 1) for k, v in times.items()}, flush=True)
     medians = {k: round(statistics.median(v), 1) for k, v in times.items()}
     result = {"config": args.config, "seeds": list(SEEDS), "repeats": args.repeats, "cpus": os.cpu_count(),
               "seconds": {k: [round(x, 1) for x in v] for k, v in times.items()}, "median_seconds": medians,
               "ray_over_plain": round(medians["seeds_on_ray"] / medians["plain_runs_one_after_another"], 3),
-              "environment": environment_record()}
+              "load_average": os.getloadavg(), "environment": environment_record()}
     write_text_atomic(args.out, json.dumps(result, indent=2))
     print(json.dumps({k: result[k] for k in ("median_seconds", "ray_over_plain")}, indent=2))
 
