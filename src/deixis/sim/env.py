@@ -30,7 +30,7 @@ from deixis.sim.goals import sample_space_targets, side_hands
 from deixis.sim.observations import (aim_observation, context_observation, end_effector_positions,
                                      goal_observation, joint_rotations, joint_velocity_vector, observation_dim,
                                      observation_layout, state_observation)
-from deixis.sim.physics import make_physics
+from deixis.sim.physics import BatchPhysics, Physics
 from deixis.sim.reference import END_EFFECTOR_INDICES, ReferenceBank
 
 INIT_CHOICES = ("rsi", "start", "rest")
@@ -70,6 +70,15 @@ class ActionMap:
     def to_actions(self, targets: np.ndarray) -> np.ndarray:
         """The action whose PD targets are ``targets`` (clipped into [-1, 1])."""
         return np.clip((np.asarray(targets, dtype=float) - self.rest) / self.half_width, -1.0, 1.0)
+
+
+def make_physics(n: int, config: SimConfig) -> Physics:
+    """The batched physics of ``config.backend``: MuJoCo's C engine, or MuJoCo Warp (``deixis.sim.warp_physics``)."""
+    if config.backend == "warp":
+        from deixis.sim.warp_physics import WarpPhysics
+
+        return WarpPhysics(n, config.timestep, config.substeps, config.pd_unclamped_damping)
+    return BatchPhysics(n, config.timestep, config.substeps, config.nthread, config.pd_unclamped_damping)
 
 
 def _broadcast_rows(value: Any, n: int, width: int | None = None) -> np.ndarray:

@@ -66,15 +66,6 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-def make_physics(n: int, config) -> Physics:
-    """The batched physics of a ``SimConfig``: MuJoCo's C engine (``BatchPhysics``) or MuJoCo Warp."""
-    if config.backend == "warp":
-        from deixis.sim.warp_physics import WarpPhysics
-
-        return WarpPhysics(n, config.timestep, config.substeps, config.pd_unclamped_damping)
-    return BatchPhysics(n, config.timestep, config.substeps, config.nthread, config.pd_unclamped_damping)
-
-
 class Physics:
     """What the environment reads of N simulations, from (N, ...) arrays that a backend keeps current: the
     state (``qpos``, ``qvel``, ``ctrl``), body poses and velocities, sites and the floor-contact test."""
