@@ -82,6 +82,15 @@ def test_seeds_without_ray_run_one_after_another_and_say_so(tmp_path, capsys, mo
     assert "not both" in capsys.readouterr().err
 
 
+def test_a_cluster_address_nothing_answers_at_is_refused_in_one_line(tmp_path, capsys):
+    pytest.importorskip("ray", reason="the cluster extra (pip install 'deixis[cluster]') is not installed")
+    config = tiny_config(tmp_path / "tiny.yaml", iterations=2)
+    out = tmp_path / "runs"
+    assert main(["train", str(config), "--seeds", "0", "--ray", "127.0.0.1:1", "--out", str(out)]) == 2
+    assert "--ray 127.0.0.1:1: nothing answers there" in capsys.readouterr().err
+    assert not (out / "seed0").exists()
+
+
 @pytest.fixture(scope="module")
 def ray_cluster():
     ray = pytest.importorskip("ray", reason="the cluster extra (pip install 'deixis[cluster]') is not installed")

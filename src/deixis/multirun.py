@@ -237,7 +237,22 @@ def run_all(specs: list[RunSpec], address: str | None = None, use_ray: bool = Tr
         bar.close()
 
 
+def check_reachable(address: str, timeout: float = 5.0) -> None:
+    """Refuse a ``HOST:PORT`` (or ``ray://HOST:PORT``) cluster address nothing answers at, before Ray would
+    retry it for minutes; other forms (``auto``) are Ray's to resolve."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as err:
+        raise DeixisError(f"--ray {address}: nothing answers there ({err.strerror or err}); start the cluster with "
+                          "`ray start --head` and give the address it prints") from None
+
+
 def _run_on_ray(ray, specs: list[RunSpec], address: str | None, bar) -> list[dict[str, Any]]:
+    if address:
+        check_reachable(address)
     started_here = not ray.is_initialized()
     if started_here:
         try:
