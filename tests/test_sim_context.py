@@ -42,7 +42,7 @@ BEFORE = {
 INFO_KEYS = ["_final_obs", "body_pos", "episode_length", "episode_return", "fell", "final_obs", "hand",
              "has_reference", "phase", "physics_failure", "physics_failures", "pointing_angle", "reward_com",
              "reward_end_effector", "reward_imitation", "reward_pointing", "reward_pose", "reward_velocity",
-             "target", "time"]
+             "target", "target_present", "time"]
 
 
 @pytest.mark.parametrize("mode", sorted(BEFORE))

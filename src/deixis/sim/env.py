@@ -30,7 +30,7 @@ from deixis.sim.goals import sample_space_targets, side_hands
 from deixis.sim.observations import (aim_observation, context_observation, end_effector_positions,
                                      goal_observation, joint_rotations, joint_velocity_vector, observation_dim,
                                      observation_layout, state_observation)
-from deixis.sim.physics import BatchPhysics
+from deixis.sim.physics import BatchPhysics, Physics
 from deixis.sim.reference import END_EFFECTOR_INDICES, ReferenceBank
 
 INIT_CHOICES = ("rsi", "start", "rest")
@@ -72,6 +72,15 @@ class ActionMap:
         return np.clip((np.asarray(targets, dtype=float) - self.rest) / self.half_width, -1.0, 1.0)
 
 
+def make_physics(n: int, config: SimConfig) -> Physics:
+    """The batched physics of ``config.backend``: MuJoCo's C engine, or MuJoCo Warp (``deixis.sim.warp_physics``)."""
+    if config.backend == "warp":
+        from deixis.sim.warp_physics import WarpPhysics
+
+        return WarpPhysics(n, config.timestep, config.substeps, config.pd_unclamped_damping)
+    return BatchPhysics(n, config.timestep, config.substeps, config.nthread, config.pd_unclamped_damping)
+
+
 def _broadcast_rows(value: Any, n: int, width: int | None = None) -> np.ndarray:
     arr = np.asarray(value)
     shape = (n,) if width is None else (n, width)
@@ -101,7 +110,7 @@ class PointingVecEnv(VectorEnv):
         self.with_phase = cfg.mode == "deepmimic"
         self.reference = ReferenceBank(list(clips)) if clips else None
         self.actions = ActionMap(cfg.action_widen)
-        self.physics = BatchPhysics(num_envs, cfg.timestep, cfg.substeps, cfg.nthread, cfg.pd_unclamped_damping)
+        self.physics = make_physics(num_envs, cfg)
         self.control_dt = cfg.control_dt
         self.n_context = cfg.context_objects
         self.layout = observation_layout(self.with_phase, self.n_context, cfg.observe_aim, cfg.observe_withdrawal)
