@@ -11,8 +11,10 @@ from deixis.cli import main
 from deixis.errors import DeixisError
 from deixis.evaluation.protocol import heldout_episodes
 from deixis.context import make_scene
-from deixis.evaluation.referential import (EYE_WEIGHTS, RefTarget, _eye_weight_scores, bootstrap_ci, build_scenes,
-                                           gesture_features, policy_hold_poses, referential_targets, wilson)
+from deixis.evaluation.referential import (CUE_ANGLES, EYE_WEIGHTS, MATRIX_OBSERVERS, MATRIX_VIEWPOINTS, RefTarget,
+                                           _eye_weight_scores, bootstrap_ci, build_scenes, cue_agreement,
+                                           gesture_features, observer_matrix, policy_hold_poses, referential_targets,
+                                           scene_seed, wilson, worst_case)
 from deixis.sim.observations import observation_layout
 
 SEPARATIONS = {"5", "10", "20", "40"}
@@ -27,8 +29,9 @@ def test_evaluate_referential_writes_the_documented_layout(synthetic_dataset, tm
     data = json.loads((out / "referential.json").read_text())
     assert set(data["results"]) == {"ground truth", "dm4"}
     for row, n in (("ground truth", 12), ("dm4", 14)):
-        assert set(data["results"][row]) == {"arm", "eye", "bayes"}
-        for observer, by_sep in data["results"][row].items():
+        assert set(data["results"][row]) == {"arm", "eye", "bayes", "worst"}
+        for observer in ("arm", "eye", "bayes"):
+            by_sep = data["results"][row][observer]
             assert set(by_sep) == SEPARATIONS
             for entry in by_sep.values():
                 assert set(entry) == {"accuracy", "legibility", "ci95", "n"} and entry["n"] == n
@@ -56,13 +59,57 @@ def test_evaluate_referential_writes_the_documented_layout(synthetic_dataset, tm
     assert sens["results_recorded"]["dm4"]["0.5"] == data["results_recorded"]["dm4"]["bayes"]
     assert "How much the bayes reading's eye weight matters" in (out / "referential.md").read_text()
     assert (out / "referential_eye_weight.png").stat().st_size > 10_000
+    # The headline: the worst case over every observer from every viewpoint, the full matrix beside it.
+    matrix = data["observer_matrix"]
+    assert matrix["observers"] == list(MATRIX_OBSERVERS) and matrix["viewpoints"] == ["facing", "beside", "behind"]
+    for results, cells in ((data["results"], matrix["results"]), (data["results_recorded"], matrix["results_recorded"])):
+        assert set(cells) == {"ground truth", "dm4"}
+        for row, by_observer in cells.items():
+            assert set(by_observer) == set(MATRIX_OBSERVERS)
+            assert all(set(by_view) == set(MATRIX_VIEWPOINTS) for by_view in by_observer.values())
+            # The facing bayes reading at its own weight is Table V's bayes row.
+            assert by_observer["bayes w=0.5"]["facing"] == results[row]["bayes"]
+            assert by_observer["arm"]["behind"] == results[row]["arm"]
+            for sep, worst in results[row]["worst"].items():
+                assert set(worst) == {"accuracy", "observer", "viewpoint", "ci95", "n", "tied"}
+                accuracies = [v[sep]["accuracy"] for by_view in by_observer.values() for v in by_view.values()]
+                assert worst["accuracy"] == min(accuracies)
+                cell = by_observer[worst["observer"]][worst["viewpoint"]][sep]
+                assert worst["ci95"] == cell["ci95"]["accuracy"] and worst["n"] == cell["n"]
+                assert [worst["observer"], worst["viewpoint"]] in worst["tied"]
+    cues = data["cue_agreement"]
+    assert set(cues) == {"ground truth", "dm4"} and set(cues["dm4"]) == {"all", "recorded"}
+    for stats in (cues["ground truth"]["recorded"]["any"], cues["dm4"]["all"]["any"]):
+        assert set(stats) == set(CUE_ANGLES)
+        assert all(set(s) == {"mean", "median", "p90", "n"} and s["median"] <= s["p90"] for s in stats.values())
+    assert cues["dm4"]["all"]["any"]["arm_eye_deg"]["n"] == 14
+    # The ground truth's arm-eye angle is the gesture table's (the same angle, read the same way).
+    assert cues["ground truth"]["recorded"]["any"]["arm_eye_deg"]["median"] == pytest.approx(
+        data["gesture"]["ground truth"]["recorded"]["any"]["arm_eye_angle_deg"], abs=0.01)
+    table = (out / "referential.md").read_text()
+    assert table.index("worst case") < table.index("Table V per observer") and "Cue agreement" in table
+    assert (out / "referential_matrix.png").stat().st_size > 10_000
 
 
 def test_referential_flags_need_referential(synthetic_dataset, tmp_path, capsys):
+    for flag in (["--referential-targets", "5"], ["--referential-seed", "1"]):
+        assert main(["evaluate", "dm4", "--dataset", str(synthetic_dataset.root), "--out", str(tmp_path / "e"),
+                     *flag]) == 2
+        assert "add --referential" in capsys.readouterr().err
     assert main(["evaluate", "dm4", "--dataset", str(synthetic_dataset.root), "--out", str(tmp_path / "e"),
-                 "--referential-targets", "5"]) == 2
-    assert "add --referential" in capsys.readouterr().err
+                 "--referential", "--referential-seed", "-1"]) == 2
+    assert "--referential-seed must be 0 or more" in capsys.readouterr().err
     assert not (tmp_path / "e").exists()
+
+
+def test_another_referential_seed_gives_other_targets_and_scenes(synthetic_dataset):
+    episodes = heldout_episodes(synthetic_dataset)
+    base, other = referential_targets(episodes, 20, seed=0), referential_targets(episodes, 20, seed=1)
+    np.testing.assert_array_equal(base[0].target, other[0].target)  # the recorded targets stay
+    assert not np.allclose(base[-1].target, other[-1].target)
+    assert scene_seed(0) == 0
+    a, b = build_scenes(base[:2], seed=scene_seed(0)), build_scenes(base[:2], seed=scene_seed(1))
+    assert not np.allclose(a[10.0][0].objects, b[10.0][0].objects)
 
 
 def test_targets_and_scenes_are_the_held_out_ones_then_region_targets(synthetic_dataset):
@@ -187,3 +234,53 @@ def test_the_eye_weight_decides_between_an_arm_on_a_distractor_and_an_eye_line_o
     by_weight = _eye_weight_scores(pose, ["right"] * 3, scenes, "facing")
     assert by_weight["0"]["20"]["accuracy"] == 0.0 and by_weight["1"]["20"]["accuracy"] == 1.0
     assert by_weight["0"]["20"]["legibility"] < 0.01 and by_weight["1"]["20"]["legibility"] > 0.99
+
+
+def hand_made_poses(eye: np.ndarray, tips: np.ndarray, shoulders: np.ndarray) -> Pose:
+    """Poses (N) that hold only what the observers read: the right shoulder, the eye and the right fingertip."""
+    h = humanoid()
+    body = np.zeros((len(tips), len(h.body_names), 3))
+    sites = np.zeros((len(tips), len(h.site_names), 3))
+    body[:, h.body("right_shoulder")] = shoulders
+    sites[:, h.site("eye")], sites[:, h.site("right_fingertip")] = eye, tips
+    rotations = [np.broadcast_to(np.eye(3), a.shape + (3,)) for a in (body, sites)]
+    return Pose(body, rotations[0], sites, rotations[1])
+
+
+def test_the_worst_case_picks_the_observer_a_split_pose_fools_and_cue_agreement_measures_the_split():
+    # Per target two hand-made poses. Agreeing: shoulder, eye and fingertip on the eye -> target line (the arm
+    # extended along the line of sight), legible to every observer. Split: the eye -> fingertip line through the
+    # target, the shoulder -> fingertip line through a distractor 20 degrees away (seen from the eye).
+    eye = np.array([0.09, 0.0, 1.5])
+    targets = np.array([[2.0, -0.6, 1.2], [2.5, -0.2, 1.6], [1.5, -1.0, 0.9]])
+    scenes = {20.0: [make_scene(t, 20.0, k=4, seed=i, eye=eye) for i, t in enumerate(targets)]}
+    sight = (targets - eye) / np.linalg.norm(targets - eye, axis=1, keepdims=True)
+    tips = eye + 0.6 * sight
+    toward = np.stack([s.distractors[0] for s in scenes[20.0]]) - tips
+    toward /= np.linalg.norm(toward, axis=1, keepdims=True)
+    hands = ["right"] * 3
+    agreeing = hand_made_poses(eye, tips, tips - 0.55 * sight)
+    split = hand_made_poses(eye, tips, tips - 0.55 * toward)
+
+    legible = observer_matrix(agreeing, hands, scenes)
+    assert worst_case(legible)["20"]["accuracy"] == 1.0  # every observer from every viewpoint reads it right
+    assert len(worst_case(legible)["20"]["tied"]) == len(MATRIX_OBSERVERS) * len(MATRIX_VIEWPOINTS)
+
+    fooled = observer_matrix(split, hands, scenes)
+    assert fooled["eye"]["behind"]["20"]["accuracy"] == 1.0 and fooled["bayes w=1"]["behind"]["20"]["accuracy"] == 1.0
+    worst = worst_case(fooled)["20"]
+    # The arm reader is fooled from every viewpoint (its reading does not depend on it), and so is the bayes
+    # reading that weighs only the arm; of those, the arm reader is the surest of the wrong object.
+    assert worst["accuracy"] == 0.0 and (worst["observer"], worst["viewpoint"]) == ("arm", "facing")
+    assert {"arm", "bayes w=0"} <= {o for o, _ in worst["tied"]} and "eye" not in {o for o, _ in worst["tied"]}
+    assert worst["ci95"] == wilson(0, 3) and worst["n"] == 3
+
+    agree = cue_agreement(agreeing, hands, targets)["any"]
+    for key in CUE_ANGLES:
+        assert agree[key]["p90"] < 1e-3  # the cues agree, on the target
+    apart = cue_agreement(split, hands, targets)["any"]
+    split_deg = np.degrees(np.arccos(np.clip(np.sum(toward * sight, axis=1), -1, 1)))  # at the fingertip
+    assert split_deg.min() > 20.0  # nearer the objects than the eye, so wider than the separation
+    assert apart["arm_eye_deg"]["median"] == pytest.approx(np.median(split_deg), abs=0.01)
+    assert apart["arm_target_deg"]["median"] == pytest.approx(np.median(split_deg), abs=0.01)
+    assert apart["eye_target_deg"]["p90"] < 1e-3

@@ -32,7 +32,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"targets for --referential: the held-out ones, then front-region targets up to N "
                         f"(default: {DEFAULT_TARGETS})")
     p.add_argument("--viewpoint", choices=tuple(VIEWPOINTS), default=None,
-                   help=f"the observers' viewpoint for --referential (default: {DEFAULT_VIEWPOINT})")
+                   help=f"the viewpoint of Table V's per-observer rows for --referential (default: "
+                        f"{DEFAULT_VIEWPOINT}; the worst case reads from every viewpoint)")
+    p.add_argument("--referential-seed", type=int, default=None, metavar="S",
+                   help="seed of --referential's region targets and scenes (default: 0; another seed for a "
+                        "decision that must not see the evaluation's, docs/design.md D32)")
     p.set_defaults(func=run)
 
 
@@ -47,8 +51,12 @@ def run(args: argparse.Namespace) -> int:
     from deixis.observer import DEFAULT_VIEWPOINT
     from deixis.rl.policy import load_policy
 
-    if not args.referential and (args.referential_targets is not None or args.viewpoint is not None):
-        raise DeixisError("--referential-targets and --viewpoint belong to --referential; add --referential")
+    if not args.referential and (args.referential_targets is not None or args.viewpoint is not None
+                                 or args.referential_seed is not None):
+        raise DeixisError("--referential-targets, --referential-seed and --viewpoint belong to --referential; "
+                          "add --referential")
+    if args.referential_seed is not None and args.referential_seed < 0:
+        raise DeixisError(f"--referential-seed must be 0 or more, got {args.referential_seed}")
     n_targets = DEFAULT_TARGETS if args.referential_targets is None else args.referential_targets
     if args.referential and n_targets < 1:
         raise DeixisError(f"--referential-targets must be at least 1, got {n_targets}")
@@ -59,7 +67,8 @@ def run(args: argparse.Namespace) -> int:
                       allow_train_targets=args.allow_train_targets, progress=print)
     if args.referential:
         paths = evaluate_referential(policies, row_names(policies), result.episodes, Path(args.out), n_targets,
-                                     args.viewpoint or DEFAULT_VIEWPOINT, synthetic=ds.synthetic, progress=print)
+                                     args.viewpoint or DEFAULT_VIEWPOINT, seed=args.referential_seed or 0,
+                                     synthetic=ds.synthetic, progress=print)
         markdown = result.paths["markdown"]
         write_text_atomic(markdown, markdown.read_text() + "\nTable V (referential accuracy among distractors): "
                           "see [referential.md](referential.md), figure referential.png.\n")

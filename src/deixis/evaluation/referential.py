@@ -39,12 +39,13 @@ from deixis.body import Pose, humanoid
 from deixis.context import DEFAULT_DISTRACTORS, DISTANCE_JITTER, SEPARATIONS_DEG, make_scene, rest_eye
 from deixis.errors import DeixisError
 from deixis.evaluation.protocol import (CONTROL_HZ, EvalEpisode, Policy, apex_index, context_slots,
-                                        rollout_from_rest)
+                                        robust_stats, rollout_from_rest)
 from deixis.evaluation.report import GROUND_TRUTH
 from deixis.evaluation.single import DEFAULT_DURATION_S, default_hand
 from deixis.fileio import atomic_path, write_text_atomic
-from deixis.observer import (ANGULAR_SD_DEG, DEFAULT_VIEWPOINT, OBSERVERS, VERTICAL_BIAS_DEG, choice, legibility,
-                             object_angles, observe, reading_ray, viewpoint)
+from deixis.observer import (ANGULAR_SD_DEG, DEFAULT_VIEWPOINT, OBSERVERS, VERTICAL_BIAS_DEG, VIEWPOINTS,
+                             arm_direction, choice, eye_direction, hand_points, legibility, object_angles, observe,
+                             reading_ray, viewpoint)
 
 DEFAULT_TARGETS = 200
 REGION_SEED = 0
@@ -85,6 +86,12 @@ def referential_targets(episodes: list[EvalEpisode], n_targets: int = DEFAULT_TA
         out += [RefTarget(f"region {i}", p, default_hand(p), DEFAULT_DURATION_S, steps, False)
                 for i, p in enumerate(points)]
     return out
+
+
+def scene_seed(seed: int) -> int:
+    """The scenes' seed for a region seed: ``SCENE_SEED`` for seed 0, far from it for others (a scene's own seed
+    adds 1000 per target and 1 per separation, so neighbouring seeds would share scenes)."""
+    return SCENE_SEED + 10_000_000 * int(seed)
 
 
 def build_scenes(targets: list[RefTarget], separations=SEPARATIONS_DEG, k: int = DEFAULT_DISTRACTORS,
@@ -261,6 +268,75 @@ def _eye_weight_scores(poses: Pose | dict[float, Pose], hands: list[str], scenes
     return {f"{w:g}": _per_separation(poses, hands, scenes, "bayes", view, w) for w in EYE_WEIGHTS}
 
 
+#: The observer x viewpoint matrix whose minimum is the headline (docs/design.md D32): the two deterministic
+#: readers and the ``bayes`` reading at every weight of ``EYE_WEIGHTS``, each from every viewpoint. In this model
+#: the ``arm`` and ``eye`` readings do not depend on the viewpoint (their three columns are equal); the viewpoint
+#: changes the ``bayes`` reading's arm cue (no vertical bias behind the shoulder).
+MATRIX_OBSERVERS = ("arm", "eye") + tuple(f"bayes w={w:g}" for w in EYE_WEIGHTS)
+MATRIX_VIEWPOINTS = tuple(VIEWPOINTS)
+
+
+def _matrix_reader(observer: str) -> tuple[str, float | None]:
+    """(observer, eye weight) of a ``MATRIX_OBSERVERS`` name."""
+    if observer.startswith("bayes w="):
+        return "bayes", float(observer.split("=", 1)[1])
+    return observer, None
+
+
+def observer_matrix(poses: Pose | dict[float, Pose], hands: list[str], scenes: dict[float, list]) -> dict:
+    """Accuracy and legibility per matrix observer, viewpoint and separation."""
+    out = {}
+    for observer in MATRIX_OBSERVERS:
+        reader, w = _matrix_reader(observer)
+        out[observer] = {view: _per_separation(poses, hands, scenes, reader, view, w) for view in MATRIX_VIEWPOINTS}
+    return out
+
+
+def worst_case(matrix: dict) -> dict:
+    """Per separation, the matrix cell with the lowest accuracy: {accuracy, observer, viewpoint, ci95 (Wilson),
+    n, tied}. Ties go to the lower legibility, then to the first in matrix order; ``tied`` lists every
+    [observer, viewpoint] of equal accuracy."""
+    cells = [(observer, view, by_sep) for observer, by_view in matrix.items() for view, by_sep in by_view.items()]
+    out = {}
+    for sep in cells[0][2]:
+        observer, view, by_sep = min(cells, key=lambda c: (c[2][sep]["accuracy"], c[2][sep]["legibility"]))
+        entry = by_sep[sep]
+        out[sep] = {"accuracy": entry["accuracy"], "observer": observer, "viewpoint": view,
+                    "ci95": entry["ci95"]["accuracy"], "n": entry["n"],
+                    "tied": [[o, v] for o, v, b in cells if b[sep]["accuracy"] == entry["accuracy"]]}
+    return out
+
+
+CUE_ANGLES = ("arm_eye_deg", "arm_target_deg", "eye_target_deg")
+
+
+def cue_angles_deg(pose: Pose, hands: list[str], targets: np.ndarray) -> dict[str, np.ndarray]:
+    """Per pose (N,), in degrees: the angle between the arm line (shoulder -> fingertip, without the observers'
+    vertical bias) and the eye -> fingertip line, and each line's angle at the fingertip to the target."""
+    out = {key: np.zeros(len(hands)) for key in CUE_ANGLES}
+    for hand in sorted(set(hands)):
+        idx = np.flatnonzero(np.array(hands) == hand)
+        tip = hand_points(pose[idx], hand)["fingertip"]
+        arm, sight = arm_direction(pose[idx], hand, 0.0), eye_direction(pose[idx], hand)
+        out["arm_eye_deg"][idx] = np.degrees(object_angles(tip, arm, (tip + sight)[:, None, :])[:, 0])
+        out["arm_target_deg"][idx] = np.degrees(object_angles(tip, arm, targets[idx][:, None, :])[:, 0])
+        out["eye_target_deg"][idx] = np.degrees(object_angles(tip, sight, targets[idx][:, None, :])[:, 0])
+    return out
+
+
+def cue_agreement(poses: Pose | dict[float, Pose], hands: list[str], targets: np.ndarray) -> dict:
+    """Mean, median, p90 and n of each cue angle, per separation for poses held in view of each separation's
+    scene ("any": one pose for every separation)."""
+    by_sep = poses if isinstance(poses, dict) else {"any": poses}
+    out = {}
+    for sep, pose in by_sep.items():
+        angles = cue_angles_deg(pose, hands, targets)
+        out["any" if sep == "any" else str(int(round(sep)))] = {
+            key: {k: (v if k == "n" else round(v, 2)) for k, v in robust_stats(a).items() if k != "sd"}
+            for key, a in angles.items()}
+    return out
+
+
 def policy_hold_poses(policy: Policy, targets: list[RefTarget], scenes: dict[float, list], nthread: int = 1
                       ) -> tuple[Pose | dict[float, Pose], dict]:
     """The policy's hold poses: one rollout for a policy blind to the scene, else one per separation, each
@@ -307,17 +383,20 @@ def evaluate_referential(policies: list[Policy], names: list[str], episodes: lis
     targets = referential_targets(episodes, n_targets, seed)
     recorded = [i for i, t in enumerate(targets) if t.recorded]
     hands = [t.hand for t in targets]
-    scenes = build_scenes(targets, separations, k, SCENE_SEED, view)
+    scenes = build_scenes(targets, separations, k, scene_seed(seed), view)
     rec_scenes = {sep: [s[i] for i in recorded] for sep, s in scenes.items()}
     rec_hands = [hands[i] for i in recorded]
     all_targets = np.stack([t.target for t in targets])
     rec_targets = all_targets[recorded]
     results, results_recorded, rollouts, timing, errors = {}, {}, {}, {}, {}
-    by_weight, by_weight_recorded = {}, {}
+    by_weight, by_weight_recorded, matrix, matrix_recorded = {}, {}, {}, {}
     start = time.perf_counter()
     gt_pose, gt_gestures = hold_poses_of_recordings(episodes[: len(recorded)])
     gestures = {GROUND_TRUTH: {"recorded": _gesture_rows(gt_gestures)}}
-    results_recorded[GROUND_TRUTH] = _scores(gt_pose, rec_hands, rec_scenes, view)
+    cues = {GROUND_TRUTH: {"recorded": cue_agreement(gt_pose, rec_hands, rec_targets)}}
+    matrix_recorded[GROUND_TRUTH] = matrix[GROUND_TRUTH] = observer_matrix(gt_pose, rec_hands, rec_scenes)
+    results_recorded[GROUND_TRUTH] = {**_scores(gt_pose, rec_hands, rec_scenes, view),
+                                      "worst": worst_case(matrix[GROUND_TRUTH])}
     errors[GROUND_TRUTH] = {"recorded": _errors(gt_pose, rec_hands, rec_targets, view)}
     results[GROUND_TRUTH] = results_recorded[GROUND_TRUTH]
     by_weight_recorded[GROUND_TRUTH] = by_weight[GROUND_TRUTH] = _eye_weight_scores(gt_pose, rec_hands, rec_scenes,
@@ -330,8 +409,16 @@ def evaluate_referential(policies: list[Policy], names: list[str], episodes: lis
         poses, info = policy_hold_poses(policy, targets, scenes, nthread)
         rec = np.array(recorded, int)
         rec_poses = {sep: p[rec] for sep, p in poses.items()} if isinstance(poses, dict) else poses[rec]
-        results[name] = _scores(poses, hands, scenes, view)
-        results_recorded[name] = _scores(rec_poses, rec_hands, rec_scenes, view) if recorded else {}
+        matrix[name] = observer_matrix(poses, hands, scenes)
+        results[name] = {**_scores(poses, hands, scenes, view), "worst": worst_case(matrix[name])}
+        if recorded:
+            matrix_recorded[name] = observer_matrix(rec_poses, rec_hands, rec_scenes)
+            results_recorded[name] = {**_scores(rec_poses, rec_hands, rec_scenes, view),
+                                      "worst": worst_case(matrix_recorded[name])}
+        else:
+            results_recorded[name] = {}
+        cues[name] = {"all": cue_agreement(poses, hands, all_targets),
+                      **({"recorded": cue_agreement(rec_poses, rec_hands, rec_targets)} if recorded else {})}
         by_weight[name] = _eye_weight_scores(poses, hands, scenes, view)
         by_weight_recorded[name] = _eye_weight_scores(rec_poses, rec_hands, rec_scenes, view) if recorded else {}
         errors[name] = {"all": _errors(*_pooled(poses, hands, all_targets), view)}
@@ -355,13 +442,29 @@ def evaluate_referential(policies: list[Policy], names: list[str], episodes: lis
         "separations_deg": [float(s) for s in separations], "distractors": k, "distance_jitter": DISTANCE_JITTER,
         "pose_read": POSE_READ,
         "targets": {"total": len(targets), "recorded": len(recorded), "region": len(targets) - len(recorded),
-                    "region_box": box.tolist(), "region_seed": seed, "scene_seed": SCENE_SEED,
+                    "region_box": box.tolist(), "region_seed": seed, "scene_seed": scene_seed(seed),
                     "region_duration_s": DEFAULT_DURATION_S,
                     "ground_truth": "the recorded movements only"},
         "ci95": {"accuracy": "Wilson score interval",
                  "legibility": f"bootstrap percentile interval, {BOOTSTRAP} resamples, seed 0"},
         "results": results,
         "results_recorded": results_recorded,
+        "worst_note": "results.<row>.worst.<separation>: the lowest accuracy over observer_matrix (every observer "
+                      "from every viewpoint), the headline; ci95 its Wilson interval; ties go to the lower "
+                      "legibility, then to the first in matrix order, and tied lists every cell of equal accuracy",
+        "observer_matrix": {
+            "observers": list(MATRIX_OBSERVERS), "viewpoints": list(MATRIX_VIEWPOINTS),
+            "note": "results.<row>.<observer>.<viewpoint>.<separation> = {accuracy, legibility, ci95, n}; "
+                    "'bayes w=W' is the bayes reading with eye weight W. In this model the arm and eye readings "
+                    "do not depend on the viewpoint; the viewpoint sets whether the bayes reading's arm cue "
+                    "carries the vertical bias (not behind the shoulder)",
+            "results": matrix, "results_recorded": matrix_recorded},
+        "cue_agreement": cues,
+        "cue_agreement_note": "at the apex, in degrees: arm_eye_deg between the arm line (shoulder -> fingertip, "
+                              "without the observers' vertical bias) and the eye -> fingertip line (0: the cues "
+                              "agree), arm_target_deg and eye_target_deg each line's angle at the fingertip to "
+                              "the target; mean, median, p90 and n over the targets, per separation for "
+                              "policies that observe the distractors",
         "reading_error_deg": errors,
         "gesture": gestures,
         "gesture_note": f"medians over the targets of each gesture at its apex: arm_extension_m shoulder -> "
@@ -381,11 +484,13 @@ def evaluate_referential(policies: list[Policy], names: list[str], episodes: lis
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {"referential_json": out_dir / "referential.json", "referential_md": out_dir / "referential.md",
              "referential_png": out_dir / "referential.png",
-             "referential_eye_weight_png": out_dir / "referential_eye_weight.png"}
+             "referential_eye_weight_png": out_dir / "referential_eye_weight.png",
+             "referential_matrix_png": out_dir / "referential_matrix.png"}
     write_text_atomic(paths["referential_json"], json.dumps(payload, indent=2) + "\n")
     write_text_atomic(paths["referential_md"], table_v(payload))
     plot_referential(payload, paths["referential_png"])
     plot_eye_weight_sensitivity(payload, paths["referential_eye_weight_png"])
+    plot_matrix(payload, paths["referential_matrix_png"])
     return paths
 
 
@@ -399,9 +504,10 @@ def table_v(payload: dict) -> str:
     seps = [str(int(round(s))) for s in payload["separations_deg"]]
     t = payload["targets"]
     vp = payload["viewpoint"]
-    lines = ["**Table V: referential accuracy** (accuracy [95% CI]; bayes legibility [95% CI])", "",
-             "| model | targets | observer | " + " | ".join(f"{s}°" for s in seps) + " |",
-             "|---|---|---|" + "---|" * len(seps)]
+    lines = _worst_table(payload, seps) + [
+        "", f"**Table V per observer** (viewpoint {vp['name']}; accuracy [95% CI]; bayes legibility [95% CI])", "",
+        "| model | targets | observer | " + " | ".join(f"{s}°" for s in seps) + " |",
+        "|---|---|---|" + "---|" * len(seps)]
     rows = [(GROUND_TRUTH, "recorded", payload["results_recorded"][GROUND_TRUTH])]
     for name in payload["results"]:
         if name == GROUND_TRUTH:
@@ -412,7 +518,7 @@ def table_v(payload: dict) -> str:
             rows.append((name, "all", payload["results"][name]))
     for name, which, res in rows:
         n = next(iter(next(iter(res.values())).values()))["n"]
-        for observer in res:
+        for observer in OBSERVERS:
             cells = [_cell(res[observer][s], "accuracy") for s in seps]
             lines.append(f"| {name} | {which} ({n}) | {observer} | " + " | ".join(cells) + " |")
         cells = [_cell(res["bayes"][s], "legibility") for s in seps]
@@ -438,7 +544,55 @@ def table_v(payload: dict) -> str:
               "equals accuracy. Gestures: arm extension = shoulder -> fingertip; arm-eye angle = between the arm "
               "line and the eye line through the fingertip (0: the arm lies on the eye line); hold = time the "
               f"fingertip stays within {HOLD_RADIUS_M * 100:.0f} cm of its apex position."]
-    return "\n".join(lines + _eye_weight_table(payload, seps)) + "\n"
+    return "\n".join(lines + _cue_table(payload) + _eye_weight_table(payload, seps)) + "\n"
+
+
+def _worst_table(payload: dict, seps: list[str]) -> list[str]:
+    """The headline as Markdown lines: per row and separation the lowest accuracy over the observer matrix,
+    with the observer and viewpoint that gave it."""
+    m = payload["observer_matrix"]
+    lines = [f"**Table V: referential accuracy, worst case** over {len(m['observers'])} observers x "
+             f"{len(m['viewpoints'])} viewpoints (accuracy [95% CI], then the observer and viewpoint that gave it)",
+             "", "| model | targets | " + " | ".join(f"{s}°" for s in seps) + " |", "|---|---|" + "---|" * len(seps)]
+    rows = [(GROUND_TRUTH, "recorded", payload["results_recorded"][GROUND_TRUTH])]
+    for name in payload["results"]:
+        if name == GROUND_TRUTH:
+            continue
+        if payload["results_recorded"].get(name):
+            rows.append((name, "recorded", payload["results_recorded"][name]))
+        if payload["targets"]["region"]:
+            rows.append((name, "all", payload["results"][name]))
+    for name, which, res in rows:
+        worst = res["worst"]
+        cells = [f"{worst[s]['accuracy']:.2f} [{worst[s]['ci95'][0]:.2f}, {worst[s]['ci95'][1]:.2f}] "
+                 f"{worst[s]['observer']}, {worst[s]['viewpoint']}" for s in seps]
+        lines.append(f"| {name} | {which} ({worst[seps[0]]['n']}) | " + " | ".join(cells) + " |")
+    lines += ["", f"Observers: {', '.join(m['observers'])}; viewpoints: {', '.join(m['viewpoints'])}. "
+              "The arm and eye readings do not depend on the viewpoint in this model; ties go to the lower "
+              "legibility, then to the first observer and viewpoint in that order (the full matrix: "
+              "`observer_matrix` in referential.json, referential_matrix.png)."]
+    return lines
+
+
+def _cue_table(payload: dict) -> list[str]:
+    """Cue agreement at the apex as Markdown lines: median [p90] of each angle, the ground truth and each policy
+    on all its targets."""
+    lines = ["", "**Cue agreement at the apex** (degrees, median [p90]; per separation where the policy observes "
+             "the distractors)", "",
+             "| model | targets | separation | arm line to eye line | arm line to target | eye line to target |",
+             "|---|---|---|---|---|---|"]
+    which = "all" if payload["targets"]["region"] else "recorded"
+    rows = [(GROUND_TRUTH, "recorded", payload["cue_agreement"][GROUND_TRUTH]["recorded"])]
+    rows += [(name, which, by[which]) for name, by in payload["cue_agreement"].items() if name != GROUND_TRUTH]
+    for name, which, by_sep in rows:
+        for sep, c in by_sep.items():
+            cells = [f"{c[key]['median']:.1f} [{c[key]['p90']:.1f}]" for key in CUE_ANGLES]
+            lines.append(f"| {name} | {which} ({c[CUE_ANGLES[0]]['n']}) | {sep if sep == 'any' else sep + '°'} | "
+                         + " | ".join(cells) + " |")
+    lines += ["", "Arm line: shoulder -> fingertip, without the observers' vertical bias; eye line: the pointer's "
+              "eye -> fingertip; 0 between them: the cues agree, and a target on both is read alike by every "
+              "observer."]
+    return lines
 
 
 def _eye_weight_table(payload: dict, seps: list[str]) -> list[str]:
@@ -482,8 +636,9 @@ def _save_figure(fig, path: Path) -> Path:
 
 
 def plot_referential(payload: dict, path: Path) -> Path:
-    """Accuracy against separation, one panel per observer, one line per row (policies on all targets, the
-    ground truth on the recorded ones), with 95% Wilson intervals."""
+    """Accuracy against separation, a panel for the worst case over the observer matrix and one per observer
+    from the viewpoint, one line per row (policies on all targets, the ground truth on the recorded ones), with
+    95% Wilson intervals."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -492,26 +647,30 @@ def plot_referential(payload: dict, path: Path) -> Path:
 
     seps = payload["separations_deg"]
     keys = [str(int(round(s))) for s in seps]
-    observers = list(OBSERVERS)
+    observers = ["worst"] + list(OBSERVERS)
     fig, axes = plt.subplots(1, len(observers), figsize=(4.0 * len(observers), 3.4), sharey=True, squeeze=False)
     rows = {GROUND_TRUTH: payload["results_recorded"][GROUND_TRUTH],
             **{n: r for n, r in payload["results"].items() if n != GROUND_TRUTH}}
     t = payload["targets"]
     for ax, observer in zip(axes[0], observers):
         for name, res in rows.items():
-            _accuracy_line(ax, seps, [res[observer][k] for k in keys], name)
+            entries = [res[observer][k] if observer != "worst" else
+                       {**res["worst"][k], "ci95": {"accuracy": res["worst"][k]["ci95"]}} for k in keys]
+            _accuracy_line(ax, seps, entries, name)
         ax.axhline(1.0 / (payload["distractors"] + 1), color="grey", linewidth=0.8, linestyle=":")
         ax.set_xscale("log")
         ax.set_xticks(seps)
         ax.set_xticklabels([f"{s:g}°" for s in seps])
         ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
-        ax.set_title(f"observer: {observer}", fontsize=10)
+        ax.set_title("worst case over observers x viewpoints" if observer == "worst" else f"observer: {observer}"
+                     + f" ({payload['viewpoint']['name']})", fontsize=10)
         ax.set_xlabel("distractor separation (from the eye)")
         ax.set_ylim(0.0, 1.02)
         ax.grid(alpha=0.3)
     axes[0, 0].set_ylabel(f"referential accuracy (K = {payload['distractors']})")
     axes[0, 0].legend(fontsize=7, loc="lower right")
-    fig.suptitle(f"Referential accuracy, viewpoint {payload['viewpoint']['name']}; policies on {t['total']} "
+    fig.suptitle(f"Referential accuracy: the worst case, then each observer from {payload['viewpoint']['name']}; "
+                 f"policies on {t['total']} "
                  f"targets, ground truth on {t['recorded']} recorded (dotted: chance)", fontsize=9)
     return _save_figure(fig, path)
 
@@ -544,4 +703,41 @@ def plot_eye_weight_sensitivity(payload: dict, path: Path) -> Path:
     axes[0, 0].legend(fontsize=7, loc="lower left")
     fig.suptitle(f"How much the bayes reading's eye weight matters, viewpoint {payload['viewpoint']['name']} "
                  f"(dashed: its default w = {sens['default']:g}; dotted: chance)", fontsize=9)
+    return _save_figure(fig, path)
+
+
+def plot_matrix(payload: dict, path: Path) -> Path:
+    """The observer x viewpoint matrix as heatmaps of accuracy: a row of panels per model (policies on all
+    targets, the ground truth on the recorded ones), a panel per separation; the worst cell outlined."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    m = payload["observer_matrix"]
+    observers, views = m["observers"], m["viewpoints"]
+    keys = [str(int(round(s))) for s in payload["separations_deg"]]
+    rows = {GROUND_TRUTH: m["results_recorded"][GROUND_TRUTH],
+            **{n: r for n, r in m["results"].items() if n != GROUND_TRUTH}}
+    worst = {GROUND_TRUTH: payload["results_recorded"][GROUND_TRUTH]["worst"],
+             **{n: payload["results"][n]["worst"] for n in rows if n != GROUND_TRUTH}}
+    fig, axes = plt.subplots(len(rows), len(keys), figsize=(2.6 * len(keys), 2.6 * len(rows)), squeeze=False)
+    for r, (name, res) in enumerate(rows.items()):
+        for c, sep in enumerate(keys):
+            ax = axes[r, c]
+            acc = np.array([[res[o][v][sep]["accuracy"] for v in views] for o in observers])
+            ax.imshow(acc, vmin=0.0, vmax=1.0, cmap="viridis", aspect="auto")
+            for (i, j), a in np.ndenumerate(acc):
+                ax.text(j, i, f"{a:.2f}", ha="center", va="center", fontsize=6,
+                        color="white" if a < 0.5 else "black")
+            w = worst[name][sep]
+            i, j = observers.index(w["observer"]), views.index(w["viewpoint"])
+            ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, edgecolor="red", linewidth=1.8))
+            ax.set_xticks(range(len(views)))
+            ax.set_xticklabels(views, fontsize=7)
+            ax.set_yticks(range(len(observers)))
+            ax.set_yticklabels(observers if c == 0 else [], fontsize=7)
+            n = res[observers[0]][views[0]][sep]["n"]
+            ax.set_title(f"{name} (n={n}), {sep}°: worst {w['accuracy']:.2f}", fontsize=8)
+    fig.suptitle("Referential accuracy per observer x viewpoint (red: the worst case, the headline)", fontsize=9)
     return _save_figure(fig, path)
