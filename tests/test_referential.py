@@ -62,7 +62,8 @@ def test_evaluate_referential_writes_the_documented_layout(synthetic_dataset, tm
     # The headline: the worst case over every observer from every viewpoint, the full matrix beside it.
     matrix = data["observer_matrix"]
     assert matrix["observers"] == list(MATRIX_OBSERVERS) and matrix["viewpoints"] == ["facing", "beside", "behind"]
-    for results, cells in ((data["results"], matrix["results"]), (data["results_recorded"], matrix["results_recorded"])):
+    for results, cells in ((data["results"], matrix["results"]),
+                           (data["results_recorded"], matrix["results_recorded"])):
         assert set(cells) == {"ground truth", "dm4"}
         for row, by_observer in cells.items():
             assert set(by_observer) == set(MATRIX_OBSERVERS)

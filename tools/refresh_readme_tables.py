@@ -7,7 +7,8 @@ running what each block names, on this machine, and writing its output in place 
 - ``deixis analyze``: Tables I-II of the default dataset, as the command prints them;
 - ``deixis evaluate NAMES... --referential``: Table V, the ``referential.md`` of those policies (as named).
 
-Run from the repository root after bundling or retraining a policy: ``.venv/bin/python tools/refresh_readme_tables.py``.
+Run from the repository root after bundling or retraining a policy: ``.venv/bin/python tools/refresh_readme_tables.py``
+(``--only referential``, ``evaluate``, ``analyze`` or ``training``: that block alone, the others left as they are).
 ``tests/test_readme_tables.py`` then checks the blocks against what the commands print.
 """
 
@@ -76,13 +77,32 @@ def training_table() -> str:
     return out.getvalue()
 
 
-def main() -> int:
+def block_kind(command: str) -> str | None:
+    """Which of the generated blocks a block's command names."""
+    if command.startswith("deixis evaluate"):
+        return "referential" if "--referential" in command else "evaluate"
+    if command.startswith("deixis analyze"):
+        return "analyze"
+    if command.startswith(".venv/bin/python benchmarks/training_table.py"):
+        return "training"
+    return None
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+
+    parser = argparse.ArgumentParser(description="Regenerate the README's generated result blocks.")
+    parser.add_argument("--only", choices=("referential", "evaluate", "analyze", "training"), default=None,
+                        help="regenerate that block alone")
+    args = parser.parse_args(argv)
     machine = f"{cpu_model()}, torch kernels {torch.backends.cpu.get_cpu_capability()}"
     readme = ROOT / "README.md"
     text = readme.read_text()
 
     def replace(m: re.Match) -> str:
         command = m["command"]
+        if args.only is not None and block_kind(command) != args.only:
+            return m[0]
         if command.startswith("deixis evaluate") and "--referential" in command:
             body = table_v(referential_names(command))
         elif command.startswith("deixis evaluate"):

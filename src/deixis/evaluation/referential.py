@@ -562,15 +562,22 @@ def _worst_table(payload: dict, seps: list[str]) -> list[str]:
             rows.append((name, "recorded", payload["results_recorded"][name]))
         if payload["targets"]["region"]:
             rows.append((name, "all", payload["results"][name]))
+    def who(w: dict) -> str:
+        if len(w["tied"]) == len(m["observers"]) * len(m["viewpoints"]):
+            return "every observer"
+        views = {v for o, v in w["tied"] if o == w["observer"]}
+        return f"{w['observer']}, {'any viewpoint' if len(views) == len(m['viewpoints']) else w['viewpoint']}"
+
     for name, which, res in rows:
         worst = res["worst"]
         cells = [f"{worst[s]['accuracy']:.2f} [{worst[s]['ci95'][0]:.2f}, {worst[s]['ci95'][1]:.2f}] "
-                 f"{worst[s]['observer']}, {worst[s]['viewpoint']}" for s in seps]
+                 f"{who(worst[s])}" for s in seps]
         lines.append(f"| {name} | {which} ({worst[seps[0]]['n']}) | " + " | ".join(cells) + " |")
     lines += ["", f"Observers: {', '.join(m['observers'])}; viewpoints: {', '.join(m['viewpoints'])}. "
-              "The arm and eye readings do not depend on the viewpoint in this model; ties go to the lower "
-              "legibility, then to the first observer and viewpoint in that order (the full matrix: "
-              "`observer_matrix` in referential.json, referential_matrix.png)."]
+              "The arm and eye readings do not depend on the viewpoint in this model (\"any viewpoint\"); ties "
+              "go to the lower legibility, then to the first observer and viewpoint in that order; \"every "
+              "observer\": all read alike (the full matrix: `observer_matrix` in referential.json, "
+              "referential_matrix.png)."]
     return lines
 
 
