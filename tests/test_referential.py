@@ -12,7 +12,7 @@ from deixis.errors import DeixisError
 from deixis.evaluation.protocol import heldout_episodes
 from deixis.context import make_scene
 from deixis.evaluation.referential import (CUE_ANGLES, EYE_WEIGHTS, MATRIX_OBSERVERS, MATRIX_VIEWPOINTS, RefTarget,
-                                           _eye_weight_scores, bootstrap_ci, build_scenes, cue_agreement,
+                                           bootstrap_ci, build_scenes, cue_agreement,
                                            gesture_features, observer_matrix, policy_hold_poses, referential_targets,
                                            scene_seed, wilson, worst_case)
 from deixis.sim.observations import observation_layout
@@ -232,7 +232,8 @@ def test_the_eye_weight_decides_between_an_arm_on_a_distractor_and_an_eye_line_o
         sites[i, h.site("eye")], sites[i, h.site("right_fingertip")] = eye, tip
     rotations = [np.broadcast_to(np.eye(3), a.shape + (3,)) for a in (body, sites)]
     pose = Pose(body, rotations[0], sites, rotations[1])
-    by_weight = _eye_weight_scores(pose, ["right"] * 3, scenes, "facing")
+    by_weight = {w.removeprefix("bayes w="): by_view["facing"]
+                 for w, by_view in observer_matrix(pose, ["right"] * 3, scenes).items() if w.startswith("bayes")}
     assert by_weight["0"]["20"]["accuracy"] == 0.0 and by_weight["1"]["20"]["accuracy"] == 1.0
     assert by_weight["0"]["20"]["legibility"] < 0.01 and by_weight["1"]["20"]["legibility"] > 0.99
 

@@ -251,21 +251,10 @@ def _per_separation(poses: Pose | dict[float, Pose], hands: list[str], scenes: d
     return out
 
 
-def _scores(poses: Pose | dict[float, Pose], hands: list[str], scenes: dict[float, list], view: str) -> dict:
-    """Accuracy and legibility per observer and separation."""
-    return {observer: _per_separation(poses, hands, scenes, observer, view) for observer in OBSERVERS}
-
-
 #: Eye weights at which the ``bayes`` reading is scored again on the same held poses. No study we found fits the
 #: weight a facing observer gives the eye line (its 0.5 is a placeholder), so the report shows how much each
 #: row's accuracy depends on it, from the pure arm reading (0) to the pure eye reading (1).
 EYE_WEIGHTS = (0.0, 0.25, 0.5, 0.75, 1.0)
-
-
-def _eye_weight_scores(poses: Pose | dict[float, Pose], hands: list[str], scenes: dict[float, list], view: str
-                       ) -> dict:
-    """``bayes`` accuracy and legibility per eye weight (``EYE_WEIGHTS``) and separation."""
-    return {f"{w:g}": _per_separation(poses, hands, scenes, "bayes", view, w) for w in EYE_WEIGHTS}
 
 
 #: The observer x viewpoint matrix whose minimum is the headline (docs/design.md D32): the two deterministic
@@ -337,6 +326,14 @@ def cue_agreement(poses: Pose | dict[float, Pose], hands: list[str], targets: np
     return out
 
 
+def matrix_views(matrix: dict, view: str) -> tuple[dict, dict]:
+    """From the matrix, what one viewpoint's observers read: per observer (``arm``, ``eye``, ``bayes`` at the
+    viewpoint's own eye weight) and per ``bayes`` eye weight (``EYE_WEIGHTS``), each by separation."""
+    weight = viewpoint(view).eye_weight
+    scores = {"arm": matrix["arm"][view], "eye": matrix["eye"][view], "bayes": matrix[f"bayes w={weight:g}"][view]}
+    return scores, {f"{w:g}": matrix[f"bayes w={w:g}"][view] for w in EYE_WEIGHTS}
+
+
 def policy_hold_poses(policy: Policy, targets: list[RefTarget], scenes: dict[float, list], nthread: int = 1
                       ) -> tuple[Pose | dict[float, Pose], dict]:
     """The policy's hold poses: one rollout for a policy blind to the scene, else one per separation, each
@@ -395,12 +392,10 @@ def evaluate_referential(policies: list[Policy], names: list[str], episodes: lis
     gestures = {GROUND_TRUTH: {"recorded": _gesture_rows(gt_gestures)}}
     cues = {GROUND_TRUTH: {"recorded": cue_agreement(gt_pose, rec_hands, rec_targets)}}
     matrix_recorded[GROUND_TRUTH] = matrix[GROUND_TRUTH] = observer_matrix(gt_pose, rec_hands, rec_scenes)
-    results_recorded[GROUND_TRUTH] = {**_scores(gt_pose, rec_hands, rec_scenes, view),
-                                      "worst": worst_case(matrix[GROUND_TRUTH])}
+    scores, by_weight[GROUND_TRUTH] = matrix_views(matrix[GROUND_TRUTH], view)
+    results[GROUND_TRUTH] = {**scores, "worst": worst_case(matrix[GROUND_TRUTH])}
     errors[GROUND_TRUTH] = {"recorded": _errors(gt_pose, rec_hands, rec_targets, view)}
-    results[GROUND_TRUTH] = results_recorded[GROUND_TRUTH]
-    by_weight_recorded[GROUND_TRUTH] = by_weight[GROUND_TRUTH] = _eye_weight_scores(gt_pose, rec_hands, rec_scenes,
-                                                                                     view)
+    results_recorded[GROUND_TRUTH], by_weight_recorded[GROUND_TRUTH] = results[GROUND_TRUTH], by_weight[GROUND_TRUTH]
     timing[GROUND_TRUTH] = round(time.perf_counter() - start, 2)
     for i, (policy, name) in enumerate(zip(policies, names), start=1):
         say(f"referential [{i}/{len(policies)}] {name}: rolling out to {len(targets)} targets at once "
@@ -410,17 +405,15 @@ def evaluate_referential(policies: list[Policy], names: list[str], episodes: lis
         rec = np.array(recorded, int)
         rec_poses = {sep: p[rec] for sep, p in poses.items()} if isinstance(poses, dict) else poses[rec]
         matrix[name] = observer_matrix(poses, hands, scenes)
-        results[name] = {**_scores(poses, hands, scenes, view), "worst": worst_case(matrix[name])}
+        scores, by_weight[name] = matrix_views(matrix[name], view)
+        results[name] = {**scores, "worst": worst_case(matrix[name])}
+        results_recorded[name], by_weight_recorded[name] = {}, {}
         if recorded:
             matrix_recorded[name] = observer_matrix(rec_poses, rec_hands, rec_scenes)
-            results_recorded[name] = {**_scores(rec_poses, rec_hands, rec_scenes, view),
-                                      "worst": worst_case(matrix_recorded[name])}
-        else:
-            results_recorded[name] = {}
+            scores, by_weight_recorded[name] = matrix_views(matrix_recorded[name], view)
+            results_recorded[name] = {**scores, "worst": worst_case(matrix_recorded[name])}
         cues[name] = {"all": cue_agreement(poses, hands, all_targets),
                       **({"recorded": cue_agreement(rec_poses, rec_hands, rec_targets)} if recorded else {})}
-        by_weight[name] = _eye_weight_scores(poses, hands, scenes, view)
-        by_weight_recorded[name] = _eye_weight_scores(rec_poses, rec_hands, rec_scenes, view) if recorded else {}
         errors[name] = {"all": _errors(*_pooled(poses, hands, all_targets), view)}
         if recorded:
             errors[name]["recorded"] = _errors(*_pooled(rec_poses, rec_hands, rec_targets), view)
