@@ -668,7 +668,7 @@ def plot_referential(payload: dict, path: Path) -> Path:
         ax.set_ylim(0.0, 1.02)
         ax.grid(alpha=0.3)
     axes[0, 0].set_ylabel(f"referential accuracy (K = {payload['distractors']})")
-    axes[0, 0].legend(fontsize=7, loc="lower right")
+    axes[0, 0].legend(fontsize=7, loc="upper left")
     fig.suptitle(f"Referential accuracy: the worst case, then each observer from {payload['viewpoint']['name']}; "
                  f"policies on {t['total']} "
                  f"targets, ground truth on {t['recorded']} recorded (dotted: chance)", fontsize=9)
