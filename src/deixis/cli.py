@@ -7,13 +7,30 @@ import argparse
 import importlib
 import pkgutil
 import sys
+import warnings
 
 from deixis import __version__, commands
 from deixis.errors import DeixisError
 
 
+#: The longest message printed: a value quoted in full (a YAML alias bomb expands to megabytes) is cut.
+MAX_MESSAGE = 600
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with the project's error contract: a bad flag is one line on stderr, not the usage block."""
+
+    def error(self, message: str):
+        self.exit(2, f"deixis: error: {self.prog}: {one_line(message)} (see `{self.prog} --help`)\n")
+
+
+def one_line(text: str) -> str:
+    text = " ".join(str(text).split())
+    return text if len(text) <= MAX_MESSAGE else text[: MAX_MESSAGE - 20] + f" ... ({len(text):,} characters)"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="deixis", description="Human-like pointing for a simulated humanoid.")
+    parser = Parser(prog="deixis", description="Human-like pointing for a simulated humanoid.")
     parser.add_argument("--version", action="version", version=f"deixis {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
@@ -23,15 +40,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 2
     try:
-        return int(args.func(args) or 0)
+        parser = build_parser()  # imports every command: Ctrl-C can come here too
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
+        with warnings.catch_warnings():
+            # numpy's RuntimeWarnings (overflow, invalid value) are the symptom of data that is then refused in
+            # one line, or measured as NaN and reported as such: they would only bury that line.
+            warnings.filterwarnings("ignore", category=RuntimeWarning)
+            return int(args.func(args) or 0)
     except DeixisError as err:
-        print(f"deixis: error: {err}", file=sys.stderr)
+        print(f"deixis: error: {one_line(err)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("deixis: interrupted", file=sys.stderr)

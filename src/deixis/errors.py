@@ -16,3 +16,13 @@ class FormatError(DeixisError):
         self.path = Path(path)
         self.problem = problem
         super().__init__(f"{self.path}: {problem}")
+
+
+def short_repr(value: object) -> str:
+    """``repr(value)`` cut to a few dozen characters, without building the whole of it first (a 300-byte YAML
+    alias chain expands to a value whose full repr is hundreds of megabytes)."""
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxlevel, r.maxlist, r.maxtuple, r.maxdict, r.maxstring, r.maxother = 2, 6, 6, 4, 60, 60
+    return r.repr(value)

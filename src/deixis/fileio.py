@@ -1,17 +1,20 @@
-"""Atomic file output: write to a temporary name beside the target, rename when complete; the checks that
-refuse an output (it exists, or cannot be written there) before any expensive work; and CSV input that
-accepts a byte-order mark and turns an unreadable file into one line."""
+"""Atomic file output: write to a temporary name beside the target, rename when complete (a set of files all
+together, or none); the checks that refuse an output (it exists, or cannot be written there) before any
+expensive work, and the lock that makes a second command writing the same output refuse rather than silently
+win; and CSV input that accepts a byte-order mark and turns an unreadable file into one line."""
 
 from __future__ import annotations
 
 import contextlib
 import csv
 import os
+import signal
 import tempfile
+import threading
 from pathlib import Path
-from typing import Iterator
+from typing import Iterator, Sequence
 
-from deixis.errors import DeixisError, FormatError
+from deixis.errors import DeixisError, FormatError, short_repr
 
 
 @contextlib.contextmanager
@@ -48,6 +51,92 @@ def _nearest_file(path: Path) -> Path:
     return path
 
 
+#: Outputs checked as new (``check_output_file`` without ``force``, ``claim_new``): when they are moved into place
+#: they must still not exist, or another command wrote them meanwhile and this one refuses rather than replace it.
+_NEW_OUTPUTS: set[Path] = set()
+
+
+def claim_new(paths: Sequence[str | Path]) -> None:
+    """Record that ``paths`` did not exist when checked: committing one that exists by then is refused."""
+    _NEW_OUTPUTS.update(Path(p).absolute() for p in paths)
+
+
+@contextlib.contextmanager
+def locked_folder(folder: str | Path) -> Iterator[None]:
+    """An exclusive ``flock`` on ``folder`` itself, the lock every output is moved into place under (nothing is
+    left behind; a no-op without POSIX locks)."""
+    try:
+        import fcntl
+
+        fd = os.open(folder, os.O_RDONLY)
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+@contextlib.contextmanager
+def sigint_deferred() -> Iterator[None]:
+    """Hold a Ctrl-C until the block ends (a few renames): a set of outputs is moved in whole, never half."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list = []
+    previous = signal.signal(signal.SIGINT, lambda *a: caught.append(a))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if caught:
+            raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def atomic_paths(paths: Sequence[str | Path]) -> Iterator[list[Path]]:
+    """Yield one temporary path per output (same suffix, beside it); move them all onto ``paths`` only when the
+    block succeeds, under the lock of their folders and with Ctrl-C held for those few renames.
+
+    A failure (or Ctrl-C) leaves no partial file behind and every existing output untouched: a set of outputs
+    (a video and its strip, a sweep's JSON and figure, a graph and its sidecar) is replaced whole or not at all.
+    An output claimed new (``claim_new``) that another command wrote meanwhile is refused, not replaced.
+    """
+    paths = [Path(p) for p in paths]
+    tmps: list[Path] = []
+    try:
+        for path in paths:
+            make_folder(path.parent, str(path))
+            try:
+                fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix="".join(path.suffixes) or ".tmp",
+                                           dir=path.parent)
+            except OSError as err:
+                raise DeixisError(f"{path}: cannot write there ({_os_reason(err)}); choose a writable location") from None
+            os.close(fd)
+            tmps.append(Path(tmp))
+            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual permissions
+        yield list(tmps)
+        with contextlib.ExitStack() as stack:
+            stack.enter_context(sigint_deferred())
+            for folder in sorted({p.parent.absolute() for p in paths}):
+                stack.enter_context(locked_folder(folder))
+            taken = [p for p in paths if p.absolute() in _NEW_OUTPUTS and (p.exists() or p.is_symlink())]
+            if taken:
+                raise DeixisError(f"{taken[0]} was written by another command while this one ran; choose another "
+                                  "name or pass --force to replace it")
+            for tmp, path in zip(tmps, paths):
+                os.replace(tmp, path)
+                _NEW_OUTPUTS.discard(path.absolute())
+    except OSError as err:
+        raise DeixisError(f"{paths[0] if paths else '?'}: cannot write ({_os_reason(err)})") from None
+    finally:
+        for tmp in tmps:
+            if tmp.exists():
+                tmp.unlink()
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path with the same suffix as ``path``; move it onto ``path`` only on success.
@@ -55,23 +144,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     A failure (or Ctrl-C) leaves no partial file behind, and an existing file at ``path`` untouched. A location
     that cannot be written raises a DeixisError naming ``path`` and the OS reason.
     """
-    path = Path(path)
-    make_folder(path.parent, str(path))
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix="".join(path.suffixes) or ".tmp", dir=path.parent)
-    except OSError as err:
-        raise DeixisError(f"{path}: cannot write there ({_os_reason(err)}); choose a writable location") from None
-    os.close(fd)
-    tmp_path = Path(tmp)
-    try:
-        os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual permissions
-        yield tmp_path
-        os.replace(tmp_path, path)
-    except OSError as err:
-        raise DeixisError(f"{path}: cannot write ({_os_reason(err)})") from None
-    finally:
-        if tmp_path.exists():
-            tmp_path.unlink()
+    with atomic_paths([path]) as (tmp,):
+        yield tmp
 
 
 def _umask() -> int:
@@ -116,4 +190,47 @@ def check_output_file(path: str | Path, force: bool = False, flag: str | None = 
     if path.exists() and not force:
         raise DeixisError(f"{what} exists; choose another name or pass --force to replace it")
     check_writable_folder(path.parent, what)
+    if force:
+        _NEW_OUTPUTS.discard(path.absolute())
+    else:
+        claim_new([path])
     return path
+
+
+def load_yaml(text: str):
+    """``yaml.safe_load``, except that a key given twice in one mapping is an error (YAML says keys are unique;
+    PyYAML would silently keep the last). Errors are ``yaml.YAMLError`` with the line of the second key."""
+    import yaml
+
+    class UniqueKeyLoader(yaml.SafeLoader):
+        pass
+
+    def mapping(loader, node, deep=False):
+        seen: dict = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = loader.construct_object(key_node, deep=True)
+            try:
+                if key in seen:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key {short_repr(key)} (first on line {seen[key] + 1}); give each key "
+                        "once", key_node.start_mark)
+                seen[key] = key_node.start_mark.line
+            except TypeError:  # an unhashable key: construct_mapping refuses it
+                continue
+        return loader.construct_mapping(node, deep)
+
+    UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
+    return yaml.load(text, Loader=UniqueKeyLoader)
+
+
+def yaml_problem(err: Exception) -> str:
+    """A YAML error in one line: where (line, column) and what."""
+    mark = getattr(err, "problem_mark", None)
+    problem = getattr(err, "problem", None) or (str(err).splitlines() or [type(err).__name__])[0]
+    context = getattr(err, "context", None)
+    text = f"not valid YAML: {problem}" + (f" ({context})" if context else "")
+    if mark is not None:
+        text = f"line {mark.line + 1}, column {mark.column + 1}: {text}"
+    return " ".join(text.split()) + "; correct the file there"

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from deixis.errors import DeixisError
+from deixis.errors import DeixisError, short_repr
 
 
 @dataclass(frozen=True)
@@ -73,16 +73,16 @@ def check_value(name: str, value: Any, spec: Range) -> None:
         return
     want = spec.describe()
     if isinstance(value, str):
-        raise DeixisError(f"{name} must be {want}, got the text {value!r} (write numbers without quotes; "
+        raise DeixisError(f"{name} must be {want}, got the text {short_repr(value)} (write numbers without quotes; "
                           "NaN and infinity are not allowed)")
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise DeixisError(f"{name} must be {want}, got {value!r}")
+        raise DeixisError(f"{name} must be {want}, got {short_repr(value)}")
     if not math.isfinite(value):
-        raise DeixisError(f"{name} must be {want}, got {value!r}")
+        raise DeixisError(f"{name} must be {want}, got {short_repr(value)}")
     if spec.integer and not float(value).is_integer():
-        raise DeixisError(f"{name} must be {want}, got {value!r}")
+        raise DeixisError(f"{name} must be {want}, got {short_repr(value)}")
     if not spec.contains(value):
-        raise DeixisError(f"{name} must be {want}, got {value!r}")
+        raise DeixisError(f"{name} must be {want}, got {short_repr(value)}")
 
 
 def check_ranges(config: Any, ranges: dict[str, Range], section: str) -> None:
@@ -93,11 +93,11 @@ def check_ranges(config: Any, ranges: dict[str, Range], section: str) -> None:
 
 def check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> None:
     if not isinstance(value, str) or value not in allowed:
-        raise DeixisError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
+        raise DeixisError(f"{name} must be one of {', '.join(allowed)}, got {short_repr(value)}")
 
 
 def check_layers(name: str, value: Any) -> None:
     """Hidden-layer sizes: a non-empty list of whole numbers >= 1."""
     if (not isinstance(value, (list, tuple)) or not value
             or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in value)):
-        raise DeixisError(f"{name} must be a non-empty list of layer sizes (whole numbers >= 1), got {value!r}")
+        raise DeixisError(f"{name} must be a non-empty list of layer sizes (whole numbers >= 1), got {short_repr(value)}")

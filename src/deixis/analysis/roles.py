@@ -22,6 +22,7 @@ from typing import Any
 
 from deixis.body import HANDS
 from deixis.errors import DeixisError
+from deixis.fileio import load_yaml
 
 ROLES = ("hand", "finger", "elbow")
 HEAD = "head"
@@ -131,7 +132,7 @@ def parse_roles(text: str, dominant: str = "right") -> Spec:
 
         path = Path(text).expanduser()
         try:
-            data = yaml.safe_load(path.read_text(encoding="utf-8"))
+            data = load_yaml(path.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
             first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
             raise DeixisError(f"--markers {path}: cannot be read as YAML ({first})") from None

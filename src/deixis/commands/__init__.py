@@ -1,6 +1,20 @@
 """Subcommands of the ``deixis`` CLI, one module each (discovered by ``deixis.cli``), and the flags they share."""
 
-from argparse import ArgumentParser, Namespace
+from argparse import ArgumentParser, ArgumentTypeError, Namespace
+
+#: Seeds are stored as unsigned 32-bit numbers (numpy, torch and MuJoCo all take them).
+MAX_SEED = 2**32 - 1
+
+
+def seed(text: str) -> int:
+    """An argparse type: a whole-number seed in 0..MAX_SEED (``1e23`` is refused here, not by torch)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise ArgumentTypeError(f"must be a whole number from 0 to {MAX_SEED}, got {text[:40]!r}") from None
+    if not 0 <= value <= MAX_SEED:
+        raise ArgumentTypeError(f"must be a whole number from 0 to {MAX_SEED}, got {text[:40]!r}")
+    return value
 
 #: The help of every command's policy argument (``deixis.rl.policy.default_policy_name`` picks the default;
 #: the name is spelled out here so that ``--help`` does not load torch).

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from deixis.commands import add_bvh_options, bvh_options
+from deixis.commands import add_bvh_options, bvh_options, seed
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -13,7 +13,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     s = dsub.add_parser("synth", help="generate the synthetic pointing dataset")
     s.add_argument("--out", required=True, help="output dataset folder")
-    s.add_argument("--seed", type=int, default=0, help="random seed (same seed, same bytes; default 0)")
+    s.add_argument("--seed", type=seed, default=0, help="random seed (same seed, same bytes; default 0)")
     s.add_argument("--force", action="store_true", help="replace an existing dataset folder")
     s.set_defaults(func=run_synth)
 
@@ -48,7 +48,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q = dsub.add_parser("selections", help="(re)build a dataset's train/val/test and experiment selections and "
                                           "write them into its index")
     q.add_argument("dataset", help="dataset folder (an imported one after segmentation, for instance)")
-    q.add_argument("--seed", type=int, default=0, help="seed of the held-out draws (default 0)")
+    q.add_argument("--seed", type=seed, default=0, help="seed of the held-out draws (default 0)")
     q.set_defaults(func=run_selections)
 
     f = dsub.add_parser("plot", help="overview figure: target positions and hand-speed profiles")

@@ -44,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from deixis.evaluation.referential import DEFAULT_TARGETS, evaluate_referential
     from deixis.evaluation.runner import evaluate, row_names
     from deixis.fileio import check_writable_folder, write_text_atomic
+    from deixis.limits import check_size
     from deixis.observer import DEFAULT_VIEWPOINT
     from deixis.rl.policy import load_policy
 
@@ -52,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
     n_targets = DEFAULT_TARGETS if args.referential_targets is None else args.referential_targets
     if args.referential and n_targets < 1:
         raise DeixisError(f"--referential-targets must be at least 1, got {n_targets}")
+    if args.referential:
+        check_size("targets", n_targets, "--referential-targets")
     check_writable_folder(Path(args.out), f"--out {args.out}")  # before the (long) evaluation
     policies = [load_policy(p) for p in args.policies]
     ds = open_dataset(args.dataset)

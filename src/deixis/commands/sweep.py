@@ -9,15 +9,17 @@ from __future__ import annotations
 import argparse
 
 
-def _floats(text: str) -> list[float]:
+def _floats(text: str, flag: str) -> list[float]:
+    import math
+
     from deixis.errors import DeixisError
 
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise DeixisError(f"expected comma-separated numbers, got {text!r}") from None
-    if not values:
-        raise DeixisError(f"expected comma-separated numbers, got {text!r}")
+        values = []
+    if not values or not all(math.isfinite(v) for v in values):
+        raise DeixisError(f"{flag} expects comma-separated finite numbers (metres), got {text[:80]!r}")
     return values
 
 
@@ -45,13 +47,16 @@ def run(args: argparse.Namespace) -> int:
 
     from deixis.evaluation.sweep import STEP_M, WITHIN_AZIMUTH_DEG, WITHIN_DEG, sweep, write_sweep
     from deixis.fileio import check_writable_folder
+    from deixis.limits import check_size
     from deixis.rl.policy import load_policy
 
-    heights, distances = _floats(args.heights), _floats(args.distances)
-    if not 0 < args.azimuth_step <= 360:
+    heights, distances = _floats(args.heights, "--heights"), _floats(args.distances, "--distances")
+    if not 0 < args.azimuth_step <= 360:  # also refuses NaN
         raise DeixisError(f"--azimuth-step must be over 0 and at most 360 degrees, got {args.azimuth_step:g}")
     if min(distances) < 0.3 or max(distances) > 20 or min(heights) < 0 or max(heights) > 5:
         raise DeixisError("--distances must lie in 0.3..20 m and --heights in 0..5 m")
+    check_size("targets", max(1, round(360.0 / args.azimuth_step)) * len(heights) * len(distances),
+               "--azimuth-step x --heights x --distances")
     out = Path(args.out)
     check_writable_folder(out, f"--out {args.out}")
     policy = load_policy(args.policy)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from deixis.commands import seed
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     from deixis.experiments import experiment_names
@@ -16,7 +18,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("config", metavar="CONFIG", help="experiment name or YAML path")
     p.add_argument("--out", default=None, help="output folder (default: runs/<experiment name>)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
-    p.add_argument("--seed", type=int, default=None, help="random seed (default: the config's train.seed)")
+    p.add_argument("--seed", type=seed, default=None, help="random seed (default: the config's train.seed)")
     p.add_argument("--samples", type=int, default=None, help="override the sample budget (train.total_samples)")
     p.add_argument("--minutes", type=float, default=None,
                    help="stop after this much training time (resumed time included) or at the sample budget, "

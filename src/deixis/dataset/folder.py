@@ -108,6 +108,8 @@ class Dataset:
     def open(cls, path: str | Path) -> "Dataset":
         root = Path(path).expanduser()
         index_path = root / INDEX_FILE
+        if root.exists() and not root.is_dir():
+            raise DeixisError(f"{root} is a file, not a dataset folder; give the folder that holds {INDEX_FILE}")
         if not root.is_dir():
             raise DeixisError(f"dataset folder {root} does not exist (make one with `deixis data synth --out {root}` "
                               "or `deixis data import SRC --out DIR`)")

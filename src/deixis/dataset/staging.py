@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Iterator
 
 from deixis.errors import DeixisError
-from deixis.fileio import check_writable_folder, make_folder
+from deixis.fileio import check_writable_folder, locked_folder, make_folder, sigint_deferred
 
 
 def check_destination(out: str | Path, force: bool = False) -> None:
@@ -41,7 +41,7 @@ def staged_folder(out: str | Path, force: bool = False) -> Iterator[Path]:
         raise DeixisError(f"{out}: cannot write in {out.parent} ({err.strerror}); choose a writable location") from None
     try:
         yield tmp
-        with _locked(out.parent):
+        with sigint_deferred(), locked_folder(out.parent):
             # Checked again under the lock: a second command writing the same folder at the same time must
             # not replace what the first one just put there (unless --force asks for that).
             if not force and out.exists() and (not out.is_dir() or any(out.iterdir())):
@@ -52,24 +52,6 @@ def staged_folder(out: str | Path, force: bool = False) -> Iterator[Path]:
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
-
-
-@contextlib.contextmanager
-def _locked(folder: Path) -> Iterator[None]:
-    """An exclusive ``flock`` on ``folder`` itself (nothing is left behind; a no-op without POSIX locks)."""
-    try:
-        import fcntl
-        import os
-
-        fd = os.open(folder, os.O_RDONLY)
-    except (ImportError, OSError):
-        yield
-        return
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX)
-        yield
-    finally:
-        os.close(fd)  # releases the lock
 
 
 def _move_into_place(tmp: Path, out: Path) -> None:

@@ -18,7 +18,7 @@ from deixis.body import humanoid
 from deixis.context import rest_eye
 from deixis.evaluation.protocol import Policy, control_steps, policy_rule, rollout_from_rest, train_targets
 from deixis.evaluation.single import DEFAULT_DURATION_S, default_hand
-from deixis.fileio import atomic_path, write_text_atomic
+from deixis.fileio import atomic_path, atomic_paths
 
 AZIMUTH_STEP_DEG = 15.0
 HEIGHTS_M = (0.5, 1.3, 2.2)
@@ -193,8 +193,10 @@ def plot_sweep(result: Sweep, path: Path) -> Path:
 
 
 def write_sweep(result: Sweep, out_dir: Path, grid: dict) -> dict[str, Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
+    """``sweep.json`` and ``sweep.png`` in ``out_dir``, moved in together: an interrupted sweep leaves the
+    earlier pair, never one of each. The JSON is strict (``allow_nan=False``)."""
     paths = {"json": out_dir / "sweep.json", "figure": out_dir / "sweep.png"}
-    write_text_atomic(paths["json"], json.dumps(result.to_dict(grid), indent=1) + "\n")
-    plot_sweep(result, paths["figure"])
+    with atomic_paths(list(paths.values())) as (json_tmp, figure_tmp):
+        json_tmp.write_text(json.dumps(result.to_dict(grid), indent=1, allow_nan=False) + "\n")
+        plot_sweep(result, figure_tmp)
     return paths

@@ -19,7 +19,9 @@ from typing import Any, ClassVar
 import yaml
 
 from deixis.dataset.selections import TEST_SPLITS
-from deixis.errors import DeixisError, FormatError
+from deixis.errors import DeixisError, FormatError, short_repr
+from deixis.fileio import load_yaml, yaml_problem
+from deixis.limits import check_size
 from deixis.ranges import Range, at_least, check_choice, check_layers, check_ranges, check_value
 from deixis.rl.amp import AMPConfig
 from deixis.rl.ppo import PPOConfig
@@ -52,8 +54,8 @@ class TrainConfig:
     # Valid values (deixis.ranges) of the whole-number fields.
     RANGES: ClassVar[dict[str, Range]] = {
         "num_envs": at_least(1), "steps_per_iteration": at_least(1), "total_samples": at_least(1),
-        "checkpoint_every": at_least(1), "seed": at_least(0), "torch_threads": at_least(1),
-        "update_threads": at_least(0), "eval_episodes": at_least(1), "eval_every": at_least(0),
+        "checkpoint_every": at_least(1), "seed": Range(0, 2**32 - 1, integer=True),
+        "torch_threads": Range(1, 256, integer=True), "update_threads": Range(0, 256, integer=True), "eval_episodes": at_least(1), "eval_every": at_least(0),
     }
 
     @property
@@ -93,10 +95,10 @@ class Experiment:
             raise DeixisError(f"{where}: unknown key {unknown[0]!r}; allowed top-level keys: {', '.join(SECTIONS)}")
         for key in ("name", "description"):
             if key in d and not isinstance(d[key], str):
-                raise DeixisError(f"{where}: {key} must be a string, got {d[key]!r}")
+                raise DeixisError(f"{where}: {key} must be a string, got {short_repr(d[key])}")
         data = _section(DataConfig, d, "data", where)
         if data.source not in CLIP_SOURCES:
-            raise DeixisError(f"{where}: data.source must be one of {CLIP_SOURCES}, got {data.source!r}")
+            raise DeixisError(f"{where}: data.source must be one of {CLIP_SOURCES}, got {short_repr(data.source)}")
         sim_dict = {} if d.get("sim") is None else d["sim"]
         if not isinstance(sim_dict, dict):
             raise DeixisError(f"{where}: section 'sim' must be a mapping")
@@ -129,8 +131,29 @@ class Experiment:
             for name, value in (("ppo.actor_hidden", self.ppo.actor_hidden), ("ppo.critic_hidden", self.ppo.critic_hidden),
                                 ("amp.hidden", self.amp.hidden)):
                 check_layers(name, value)
+            self.check_sizes()
         except DeixisError as err:
             raise DeixisError(f"{where}: {err}") from None
+
+
+    def check_sizes(self) -> None:
+        """The sizes the config implies (environments, samples, network parameters) within ``deixis.limits``."""
+        t = self.train
+        check_size("environments", t.num_envs, "train.num_envs")
+        check_size("samples", t.num_envs * t.steps_per_iteration, "train.num_envs x train.steps_per_iteration")
+        check_size("samples", t.num_envs * self.amp.steps_per_iteration, "train.num_envs x amp.steps_per_iteration")
+        for name in ("ppo.minibatch_size", "amp.batch_size", "amp.replay_size"):
+            section, key = name.split(".")
+            check_size("samples", getattr(getattr(self, section), key), name)
+        for name, hidden in (("ppo.actor_hidden", self.ppo.actor_hidden), ("ppo.critic_hidden", self.ppo.critic_hidden),
+                             ("amp.hidden", self.amp.hidden)):
+            check_size("network parameters", _parameters(hidden), name)
+
+
+def _parameters(hidden: list[int], inputs: int = 256, outputs: int = 28) -> int:
+    """About how many weights a network of these hidden layers has (observations are about 200 wide)."""
+    sizes = [inputs, *hidden, outputs]
+    return sum((a + 1) * b for a, b in zip(sizes, sizes[1:]))
 
 
 def _section(cls: type, d: dict, key: str, where: str):
@@ -171,18 +194,7 @@ def _check_type(name: str, value: Any, default: Any, where: str) -> None:
     else:
         ok = value is None or isinstance(value, str)
     if not ok:
-        raise DeixisError(f"{where}: {name} must be like {default!r} ({type(default).__name__}), got {value!r}")
-
-
-def _yaml_problem(err: yaml.YAMLError) -> str:
-    """A YAML error in one line: where (line, column) and what."""
-    mark = getattr(err, "problem_mark", None)
-    problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-    context = getattr(err, "context", None)
-    text = f"not valid YAML: {problem}" + (f" ({context})" if context else "")
-    if mark is not None:
-        text = f"line {mark.line + 1}, column {mark.column + 1}: {text}"
-    return " ".join(text.split()) + "; correct the file there"
+        raise DeixisError(f"{where}: {name} must be like {default!r} ({type(default).__name__}), got {short_repr(value)}")
 
 
 def experiment_names() -> list[str]:
@@ -209,9 +221,9 @@ def load_experiment(name_or_path: str | Path) -> Experiment:
         where = f"experiment {key}"
         text = resources.files(__name__).joinpath(f"{key}.yaml").read_text()
     try:
-        d = yaml.safe_load(text)
+        d = load_yaml(text)
     except yaml.YAMLError as err:
-        raise FormatError(where, _yaml_problem(err)) from None
+        raise FormatError(where, yaml_problem(err)) from None
     exp = Experiment.from_dict(d, where)
     if exp.name == "unnamed":
         exp.name = path.stem if path.suffix else text_name

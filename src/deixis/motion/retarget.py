@@ -27,6 +27,7 @@ import numpy as np
 from deixis import transforms as tf
 from deixis.body import N_JOINTS, asset_xml, humanoid
 from deixis.errors import DeixisError, FormatError
+from deixis.fileio import load_yaml, yaml_problem
 from deixis.motion import rig_match
 
 #: Our key points: the body each is attached to and its offset in that body's frame (m). Joint centres
@@ -133,11 +134,11 @@ def load_joint_map(path: str | Path) -> JointMap:
 
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
+        data = load_yaml(path.read_text())
     except OSError as e:
         raise FormatError(path, f"cannot read the joint map: {e.strerror or e}") from None
     except yaml.YAMLError as e:
-        raise FormatError(path, f"joint map is not valid YAML: {str(e).splitlines()[0]}") from None
+        raise FormatError(path, f"joint map: {yaml_problem(e)}") from None
     return joint_map_from_dict(data, str(path))
 
 
@@ -150,7 +151,7 @@ def builtin_joint_maps() -> dict[str, JointMap]:
     rigs = resources.files(RIGS_PACKAGE).joinpath(RIGS_DIR)
     for entry in sorted(rigs.iterdir(), key=lambda e: e.name):
         if entry.name.endswith(".yaml"):
-            jm = joint_map_from_dict(yaml.safe_load(entry.read_text()), f"{RIGS_DIR}/{entry.name}")
+            jm = joint_map_from_dict(load_yaml(entry.read_text()), f"{RIGS_DIR}/{entry.name}")
             maps[jm.name] = jm
     return maps
 

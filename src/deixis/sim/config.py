@@ -12,7 +12,7 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any, ClassVar
 
-from deixis.errors import DeixisError
+from deixis.errors import DeixisError, short_repr
 from deixis.observer import VIEWPOINTS
 from deixis.pointing import REWARD_VARIANTS, RULES
 from deixis.ranges import Range, at_least, check_choice, check_ranges, fraction, non_negative, positive
@@ -164,7 +164,7 @@ class SimConfig:
             check_choice(f"sim.{name}", getattr(self, name), tuple(allowed))
         check_ranges(self, self.RANGES, "sim")
         if not isinstance(self.observe_aim, bool):
-            raise DeixisError(f"sim.observe_aim must be true or false, got {self.observe_aim!r}")
+            raise DeixisError(f"sim.observe_aim must be true or false, got {short_repr(self.observe_aim)}")
         for name, spec in self.RANGES.items():
             if spec.integer:
                 object.__setattr__(self, name, int(getattr(self, name)))
@@ -175,7 +175,7 @@ class SimConfig:
                        for r in region for v in r)
                 or any(r[0] > r[1] for r in region)):
             raise DeixisError(f"sim.target_region must be three [low, high] pairs of finite numbers (m) for x, y, z, "
-                              f"low <= high, got {region!r}")
+                              f"low <= high, got {short_repr(region)}")
         object.__setattr__(self, "target_region", tuple(tuple(float(v) for v in r) for r in region))
         for name, low, high in (("target_azimuth_deg", -180.0, 180.0), ("target_distance", 0.0, math.inf),
                                 ("target_height", 0.0, math.inf)):
@@ -184,17 +184,17 @@ class SimConfig:
                     or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in pair)
                     or not low <= pair[0] <= pair[1] <= high or (name == "target_distance" and pair[0] <= 0)):
                 raise DeixisError(f"sim.{name} must be a [low, high] pair of finite numbers with {low:g} "
-                                  f"{'<' if name == 'target_distance' else '<='} low <= high <= {high:g}, got {pair!r}")
+                                  f"{'<' if name == 'target_distance' else '<='} low <= high <= {high:g}, got {short_repr(pair)}")
             object.__setattr__(self, name, (float(pair[0]), float(pair[1])))
         seps = _number_list(self.context_separation_deg, lambda v: 0 < v < 180, allow_empty=False)
         if seps is None:
             raise DeixisError(f"sim.context_separation_deg must be a non-empty list of angles in (0, 180) degrees, "
-                              f"got {self.context_separation_deg!r}")
+                              f"got {short_repr(self.context_separation_deg)}")
         object.__setattr__(self, "context_separation_deg", seps)
         weights = _number_list(self.observer_eye_weights, lambda v: 0.0 <= v <= 1.0, allow_empty=True)
         if weights is None:
             raise DeixisError(f"sim.observer_eye_weights must be a list of weights in [0, 1] (empty: the "
-                              f"viewpoint's own), got {self.observer_eye_weights!r}")
+                              f"viewpoint's own), got {short_repr(self.observer_eye_weights)}")
         object.__setattr__(self, "observer_eye_weights", weights)
         if self.w_tracking > 0 and self.mode != "amp":
             raise DeixisError(f"sim.w_tracking = {self.w_tracking:g} belongs to sim.mode amp; in {self.mode} mode "
