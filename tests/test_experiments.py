@@ -39,7 +39,7 @@ def test_bundled_experiments_match_the_paper():
     ({"sim": {"mode": "mimic"}}, "mode must be one of"),
     ({"sim": {"substep": 8}}, "unknown key"),
     ({"train": {"num_envs": 0}}, "train.num_envs must be a whole number >= 1, got 0"),
-    ({"train": {"update_threads": -1}}, "train.update_threads must be a whole number >= 0, got -1"),
+    ({"train": {"update_threads": -1}}, "train.update_threads must be a whole number in [0, 256], got -1"),
     ({"data": {"source": "web"}}, "data.source must be one of"),
     ({"amp": []}, "section 'amp' must be a mapping"),
 ])

@@ -10,7 +10,7 @@ import sys
 import warnings
 
 from deixis import __version__, commands
-from deixis.errors import DeixisError
+from deixis.errors import DeixisError, GuessWarning
 
 
 #: The longest message printed: a value quoted in full (a YAML alias bomb expands to megabytes) is cut.
@@ -27,6 +27,16 @@ class Parser(argparse.ArgumentParser):
 def one_line(text: str) -> str:
     text = " ".join(str(text).split())
     return text if len(text) <= MAX_MESSAGE else text[: MAX_MESSAGE - 20] + f" ... ({len(text):,} characters)"
+
+
+_PYTHON_SHOW_WARNING = warnings.showwarning
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    if issubclass(category, GuessWarning):
+        print(f"deixis: warning: {one_line(message)}", file=sys.stderr)
+    else:
+        _PYTHON_SHOW_WARNING(message, category, filename, lineno, file, line)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -50,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
             # numpy's RuntimeWarnings (overflow, invalid value) are the symptom of data that is then refused in
             # one line, or measured as NaN and reported as such: they would only bury that line.
             warnings.filterwarnings("ignore", category=RuntimeWarning)
+            warnings.showwarning = _show_warning
             return int(args.func(args) or 0)
     except DeixisError as err:
         print(f"deixis: error: {one_line(err)}", file=sys.stderr)

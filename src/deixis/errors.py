@@ -26,3 +26,8 @@ def short_repr(value: object) -> str:
     r = reprlib.Repr()
     r.maxlevel, r.maxlist, r.maxtuple, r.maxdict, r.maxstring, r.maxother = 2, 6, 6, 4, 60, 60
     return r.repr(value)
+
+
+class GuessWarning(UserWarning):
+    """Data read by a guess (a unit, a rate): the message states the guess and the flag that overrides it. The
+    CLI prints it as one ``deixis: warning: ...`` line."""

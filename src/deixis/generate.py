@@ -293,17 +293,13 @@ def output_name(request: Request, fmt: str) -> str:
 
 
 def write_all(results: list[Generated], paths: list[Path], progress: bool = False) -> None:
-    """Write every motion atomically by its path's extension; if one write fails, remove those this call wrote."""
+    """Write every motion by its path's extension, all moved into place together at the end: a failure or
+    Ctrl-C part way leaves every earlier file as it was (``fileio.atomic_paths``)."""
     from tqdm import tqdm
 
+    from deixis.fileio import atomic_paths
     from deixis.motion.io import save
 
-    written: list[Path] = []
-    try:
-        for result, path in zip(tqdm(results, desc="write", unit="file", disable=not progress), paths):
-            save(result.clip, path)
-            written.append(path)
-    except BaseException:
-        for path in written:
-            path.unlink(missing_ok=True)
-        raise
+    with atomic_paths(paths) as tmps:
+        for result, tmp in zip(tqdm(results, desc="write", unit="file", disable=not progress), tmps):
+            save(result.clip, tmp)

@@ -59,3 +59,10 @@ def check_size(kind: str, n: float, what: str) -> int:
                           f"or set {spec.env}={shown.replace(',', '') if math.isfinite(n) else 'N'} to go beyond it "
                           "on purpose")
     return int(n)
+
+
+def check_frames(duration: float, fps: float, what: str) -> int:
+    """The frames of ``duration`` seconds sampled at ``fps`` (first and last included), refused beyond the limit;
+    ``what`` names the file or flag that asked for them."""
+    n = math.floor(duration * fps + 1e-9) + 1 if math.isfinite(duration * fps) else math.inf
+    return check_size("frames", n, f"{what} ({duration:.6g} s at {fps:g} fps)")

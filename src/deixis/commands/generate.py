@@ -47,7 +47,8 @@ def run(args: argparse.Namespace) -> int:
     from deixis.errors import DeixisError
     from deixis.evaluation.protocol import CONTROL_HZ
     from deixis.evaluation.single import default_hand, parse_duration, parse_target
-    from deixis.fileio import check_output_file, check_writable_folder
+    from deixis.fileio import check_output_file, check_writable_folder, claim_new
+    from deixis.limits import check_size
     from deixis.generate import FORMATS, Request, generate, read_targets_csv, write_all
     from deixis.rl.policy import default_policy_name, load_policy
 
@@ -84,6 +85,11 @@ def run(args: argparse.Namespace) -> int:
         folders = [p for p in paths if p.is_dir()]
         if folders:
             raise DeixisError(f"--out {out}: {folders[0].name} is a folder; rename it or the row")
+    # Every motion is held until all are written: their frames together are bounded.
+    check_size("frames", sum(((r.apex_at or 0.0) + duration) * fps for r in requests),
+               "--apex-at/apex_at + --duration at --fps" + (" over the CSV's rows" if len(requests) > 1 else ""))
+    if args.targets is not None:
+        claim_new([p for p in paths if not p.exists()])
     policy = load_policy(args.policy or default_policy_name())
     progress = args.targets is not None and sys.stderr.isatty()
     results = generate(policy, requests, duration, fps, progress=progress)

@@ -39,6 +39,7 @@ from deixis import transforms as tf
 from deixis.body import N_JOINTS, humanoid
 from deixis.errors import DeixisError, FormatError
 from deixis.fileio import atomic_path
+from deixis.limits import check_frames
 from deixis.motion import retarget as rt
 from deixis.motion.clip import MotionClip
 
@@ -415,11 +416,11 @@ def _read_deixis(bvh, path: Path, metres_per_unit: float) -> MotionClip:
 
 
 # ----- the general path: retargeting ----------------------------------------------------------------
-def _resample_tracks(points: np.ndarray, rot: np.ndarray, fps_in: float, fps_out: float):
+def _resample_tracks(points: np.ndarray, rot: np.ndarray, fps_in: float, fps_out: float, what: str = "the BVH"):
     """Key-point tracks (T, K, 3) linearly and rotations (T, 3, 3) by slerp at a new rate."""
     n = points.shape[0]
     duration = (n - 1) / fps_in
-    t = np.arange(int(np.floor(duration * fps_out + 1e-9)) + 1) / fps_out
+    t = np.arange(check_frames(duration, fps_out, f"resampling {what}")) / fps_out
     x = t * fps_in
     i0 = np.minimum(np.floor(x).astype(int), n - 1)
     i1 = np.minimum(i0 + 1, n - 1)
@@ -457,7 +458,7 @@ def _retarget(bvh, path: Path, joint_map, fps, unit, up, progress, translations=
     if fps_out <= 0:
         raise DeixisError(f"fps must be positive, got {fps}")
     if fps is not None and abs(fps_out - fps_in) > 1e-9:
-        world, hips_rot = _resample_tracks(world, hips_rot, fps_in, fps_out)
+        world, hips_rot = _resample_tracks(world, hips_rot, fps_in, fps_out, str(path))
     targets = {k: world[:, i] for i, k in enumerate(found)}
     source_rest = {k: v * scale for k, v in rest_ours.items()}
     result = rt.retarget_key_points(targets, source_rest, hips_rot, progress=progress)

@@ -12,6 +12,7 @@ import numpy as np
 from deixis import transforms as tf
 from deixis.body import HANDS, N_JOINTS, Pose, humanoid
 from deixis.errors import DeixisError
+from deixis.limits import check_frames
 
 
 @dataclass
@@ -188,7 +189,7 @@ class MotionClip:
         return root_pos, root_quat, joints
 
     def resample(self, fps: float) -> "MotionClip":
-        n = int(np.floor(self.duration * fps + 1e-9)) + 1
+        n = check_frames(self.duration, fps, f"resampling {self.source or 'the clip'}")
         root_pos, root_quat, joints = self.sample(np.arange(n) / fps)
         return replace(self, fps=float(fps), root_pos=root_pos, root_quat=root_quat, joints=joints,
                        targets=copy.deepcopy(self.targets), movements=list(self.movements),

@@ -23,8 +23,8 @@ Subject prefixes are stripped (``Subject:RFIN`` -> ``RFIN``; the subjects are in
 unless two markers would then share a name. An empty cell is an occluded sample (NaN). Irregular timestamps
 (a game loop's frame times) are resampled by linear interpolation to a fixed rate (``rate``; default the rate
 the file states, else the median rate); a sample bracketed by a hole of more than 3 median frame times stays
-NaN. Units: metres or millimetres, from the file (Motive, Vicon), detected (any coordinate beyond 20 m means
-millimetres) or given (``unit``). A truncated header, a ragged row or a non-numeric cell is a one-line
+NaN. Units: metres, centimetres or millimetres, from the file (Motive, Vicon), detected from the positions'
+extent (beyond 20 units: centimetres, beyond 600: millimetres, said in a warning) or given (``unit``). A truncated header, a ragged row or a non-numeric cell is a one-line
 ``FormatError`` with the file and the line.
 
 Axes (``lab_to_actor``): ours are x forward, y left, z up (right-handed). ``up`` names the file's up axis
@@ -36,13 +36,15 @@ z backward (the actor faces -z), a z-up file as x forward, y left, z up.
 from __future__ import annotations
 
 import re
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from deixis.errors import DeixisError, FormatError
+from deixis.errors import DeixisError, FormatError, GuessWarning
 from deixis.fileio import csv_reader
+from deixis.limits import check_frames
 from deixis.motion.c3d import UNIT_SCALE, MarkerTake
 
 TIME_COLUMNS = ("time", "t", "timestamp", "time_s", "times", "seconds", "time (seconds)", "time_sec", "elapsed",
@@ -53,6 +55,12 @@ _ROTATION_WORDS = ("rot", "rotation", "quat", "euler", "angle", "angles", "ori",
                    "vel", "velocity", "acc", "scale")
 #: A coordinate beyond this (in the file's numbers) means millimetres.
 MAX_METRES = 20.0
+#: Over this many units the positions are centimetres (a person's markers span about 2 m, 200 cm, 2000 mm).
+MAX_CENTIMETRES = 600.0
+#: A position farther than this from the origin (in metres, once read) is a broken cell, not a lab.
+MAX_POSITION_M = 100.0
+#: A median step this long between rows (under 2 Hz, if seconds) is a time column in other units.
+MAX_FRAME_S = 0.5
 #: Section titles of a Vicon Nexus CSV export (a lone cell on its own line).
 VICON_SECTIONS = ("trajectories", "devices", "model outputs", "joints", "segments", "trajectory count")
 #: Motive's Length Units.
@@ -222,6 +230,15 @@ def _plain_header(path: Path, header: list[str]) -> _Header:
     if tcol is None:
         raise FormatError(path, f"line 1: no time column (one of {', '.join(TIME_COLUMNS[:7])}); "
                                 f"columns: {', '.join(header[:8])}{', ...' if len(header) > 8 else ''}")
+    seen: dict[tuple[str, str], int] = {}
+    for i, h in enumerate(header):
+        m = _COORD.match(h.strip())
+        if m and m.group("name").strip(" ._") in markers:
+            key = (m.group("name").strip(" ._"), m.group("axis").lower())
+            if key in seen:
+                raise FormatError(path, f"line 1: columns {seen[key] + 1} and {i + 1} both hold {key[0]} "
+                                        f"{key[1].upper()}; keep one of them")
+            seen[key] = i
     for name, axes in markers.items():
         if set(axes) != {"x", "y", "z"}:
             lacking = "/".join(a.upper() for a in "xyz" if a not in axes)
@@ -395,6 +412,8 @@ def read_marker_csv(path: str | Path, rate: float | None = None, unit: str | flo
         cols = np.array([[h.markers[n][a] for a in "xyz"] for n in names])  # (M, 3)
         times: list[float] = []
         rows: list[np.ndarray] = []
+        lines: list[int] = []
+        n_rows = 0
         for values in reader:
             if not any(v.strip() for v in values):
                 if h.layout == "vicon" and times:
@@ -414,6 +433,7 @@ def read_marker_csv(path: str | Path, rate: float | None = None, unit: str | flo
                 raise FormatError(path, f"line {line}: time is not finite")
             if times and t < times[-1]:
                 raise FormatError(path, f"line {line}: time {t:g} goes backwards (previous {times[-1]:g})")
+            n_rows += 1
             if times and t == times[-1]:
                 continue  # a repeated frame
             row = np.full(cols.shape, np.nan)
@@ -429,30 +449,58 @@ def read_marker_csv(path: str | Path, rate: float | None = None, unit: str | flo
                     raise FormatError(path, f"line {line}: {h.labels[c]} is not finite")
             times.append(t)
             rows.append(row)
+            lines.append(line)
     if len(times) < 2:
-        raise FormatError(path, f"has {len(times)} data row(s); a take needs at least 2")
+        if n_rows >= 2:
+            raise FormatError(path, f"its {n_rows} data rows all share one time ({times[0]:g} s in column "
+                                    f"{h.labels[h.tcol]!r}); a take needs at least 2 distinct times")
+        raise FormatError(path, f"has {n_rows} data row(s); a take needs at least 2")
     t = np.asarray(times)
     up = up or h.up
     matrix = lab_to_actor(up, handedness)
     pos = np.stack(rows)  # (T, M, 3)
     dt = float(np.median(np.diff(t)))
+    if h.rate is None and not rate and dt >= MAX_FRAME_S:
+        raise FormatError(path, f"its time column {h.labels[h.tcol]!r} steps {dt:g} (median) between rows, "
+                                f"{1 / dt:.3g} Hz if seconds: if it is in milliseconds, name it {h.labels[h.tcol]}_ms; "
+                                "else pass --rate HZ")
     rate = float(rate) if rate else (h.rate or 1.0 / dt)
     if scale is None and h.unit is not None:
         scale, detected = UNIT_SCALE[h.unit], f"{h.unit} (from the file)"
     elif scale is None:
-        big = np.nanmax(np.abs(pos)) if np.isfinite(pos).any() else 0.0
-        scale, detected = (1e-3, "mm (detected)") if big > MAX_METRES else (1.0, "m (detected)")
+        scale, detected = guess_unit(pos, path)
     else:
         detected = str(unit)
     pos = pos * scale
+    far = np.abs(pos) > MAX_POSITION_M
+    if far.any():
+        i, m, a = np.argwhere(far)[0]
+        raise FormatError(path, f"line {lines[i]}: {names[m]} {'XYZ'[a]} is {pos[i, m, a]:.3g} m from the origin "
+                                f"(read as {detected}); a lab is under {MAX_POSITION_M:g} m: correct the cell, or "
+                                "pass --unit")
     pos = np.einsum("ij,tmj->tmi", matrix, pos)
     regular = abs(rate * dt - 1.0) < 1e-3 and np.allclose(np.diff(t), dt, rtol=0.01, atol=0)
     if not regular:
+        check_frames(t[-1] - t[0], rate, f"{path}: its time column resampled")
         pos = _resample(t, pos, rate, 3.0 * dt)
     return MarkerTake(rate, names, pos, source=str(path),
                       meta={"csv_layout": h.layout, "csv_units": detected, "csv_up": up,
                             "csv_handedness": handedness or "right", "csv_resampled": not regular,
                             "csv_start_time": float(t[0]), **h.meta})
+
+
+def guess_unit(pos: np.ndarray, path: Path) -> tuple[float, str]:
+    """Metres per unit of positions whose file states no unit, from their extent (the 1st to 99th percentile,
+    so that one broken cell does not decide): up to 20 metres, up to 600 centimetres, else millimetres. A
+    guess other than metres is said in a warning naming ``--unit``."""
+    finite = np.abs(pos[np.isfinite(pos)])
+    extent = float(np.percentile(finite, 99)) if finite.size else 0.0
+    if extent <= MAX_METRES:
+        return 1.0, "m (detected)"
+    unit = "cm" if extent <= MAX_CENTIMETRES else "mm"
+    warnings.warn(f"{path}: positions read as {unit} (they reach {extent:.4g} units, 99th percentile); pass "
+                  "--unit m, cm or mm if that is wrong", GuessWarning, stacklevel=2)
+    return UNIT_SCALE[unit], f"{unit} (detected)"
 
 
 def _resample(t: np.ndarray, pos: np.ndarray, rate: float, max_hole: float) -> np.ndarray:
