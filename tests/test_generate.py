@@ -193,7 +193,7 @@ def test_a_row_whose_apex_is_too_early_writes_nothing(tmp_path, capsys):
     csv.write_text("name,x,y,z,apex_at\nfine,2,-1,1.2,2.5\nearly,1.5,1.5,1.0,0.2\n")
     out = tmp_path / "out"
     rc, _, err = run_cli(capsys, "generate", "--targets", csv, "--policy", POLICY, "--out", out)
-    assert rc == 2 and "early: --apex-at 0.2 s is too early" in err
+    assert rc == 2 and f"{csv}: line 3: early: apex_at 0.2 s is too early" in err
     assert not out.exists() or not any(out.iterdir())
 
 
@@ -213,6 +213,6 @@ def test_a_failed_write_removes_what_the_run_wrote(tmp_path, capsys, monkeypatch
         real(obj, path)
 
     monkeypatch.setattr(motion_io, "save", failing)
-    with pytest.raises(OSError):
-        cli.main(["generate", "--targets", str(csv), "--policy", POLICY, "--out", str(out)])
+    rc, _, err = run_cli(capsys, "generate", "--targets", csv, "--policy", POLICY, "--out", out)
+    assert rc == 2 and "disk full" in err
     assert len(calls) == 2 and not any(out.iterdir())

@@ -180,6 +180,19 @@ def check_writable_folder(folder: str | Path, what: str) -> None:
                 p.rmdir()
 
 
+#: Figure formats the figure writers (matplotlib) are asked for, by extension.
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+
+
+def check_figure_name(path: str | Path, flag: str = "--out") -> Path:
+    """Refuse, before any work, a figure file name whose extension is not one of ``FIGURE_SUFFIXES``."""
+    path = Path(path)
+    if path.suffix.lower() not in FIGURE_SUFFIXES:
+        found = f"extension {path.suffix!r}" if path.suffix else "no extension"
+        raise DeixisError(f"{flag} {path}: unsupported image format ({found}); use one of {', '.join(FIGURE_SUFFIXES)}")
+    return path
+
+
 def check_output_file(path: str | Path, force: bool = False, flag: str | None = None) -> Path:
     """Refuse, before any work, an output file that exists (unless ``force``), is a folder, or cannot be written.
     ``flag`` is the option that named it (``--out``), for the message."""

@@ -64,6 +64,13 @@ class Request:
     hand: str
     apex_at: float | None = None
     line: int | None = None  # its line in a targets CSV
+    source: str | None = None  # that CSV
+
+    def where(self) -> str:
+        """Where the request came from, for a message: ``targets.csv: line 3: name: `` (nothing for --target)."""
+        if self.line is None:
+            return ""
+        return f"{self.source + ': ' if self.source else ''}line {self.line}: {self.name}: "
 
 
 @dataclass
@@ -131,7 +138,7 @@ def read_targets_csv(path: str | Path, apex_at: float | None = None) -> list[Req
         at = _number(path, line, row, "apex_at") if row.get("apex_at") else apex_at
         if at is not None and not 0 < at <= 600:
             raise FormatError(path, f"line {line}: apex_at {at:g} s of {name!r} must be over 0 and at most 600 s")
-        out.append(Request(name, target, hand, at, line))
+        out.append(Request(name, target, hand, at, line, str(path)))
     return out
 
 
@@ -230,7 +237,8 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
                              np.full(len(requests), duration), np.full(len(requests), steps))
     out = []
     for i, req in enumerate(tqdm(requests, desc="generate", unit="motion", disable=not progress)):
-        where = f"{req.name}: " if req.line is not None else ""
+        where = req.where()
+        flag = "apex_at" if req.line is not None else "--apex-at"
         motion = qpos_clip(roll.qpos[i], 1.0 / roll.dt)
         if abs(fps - motion.fps) > 1e-9:
             motion = motion.resample(fps)
@@ -239,7 +247,7 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
         if phases is None or phases["apex"] is None:
             if req.apex_at is not None:
                 raise DeixisError(f"{where}the policy's motion toward this target shows no pointing movement with an "
-                                  f"apex within {duration:g} s (the segmenter finds none); --apex-at cannot be met; "
+                                  f"apex within {duration:g} s (the segmenter finds none); {flag} cannot be met; "
                                   "try a longer --duration")
             notes.append("no pointing movement with an apex found in the motion")
             rise, frames, clip = float("nan"), 0, motion
@@ -248,9 +256,9 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
             frames, clip = 0, motion
             if req.apex_at is not None:
                 if req.apex_at < rise - 0.5 / fps:
-                    raise DeixisError(f"{where}--apex-at {req.apex_at:g} s is too early: this policy's apex comes "
+                    raise DeixisError(f"{where}{flag} {req.apex_at:g} s is too early: this policy's apex comes "
                                       f"{rise:.3f} s after the target's onset (from rest); the earliest possible "
-                                      f"--apex-at is {rise:.3f} s")
+                                      f"{flag} is {rise:.3f} s")
                 frames, clip, phases = _timed(motion, req, rise, fps)
         meta = {"generated_by": "deixis generate", "policy": policy.name, "target": [float(v) for v in req.target],
                 "hand": req.hand, "duration_s": float(duration), "fps": float(fps), "rest_s": frames / fps,
@@ -282,7 +290,7 @@ def _timed(motion: MotionClip, req: Request, rise: float, fps: float) -> tuple[i
             best = (error, frames, clip, phases)
         frames = max(0, frames - int(round(error * fps)))
     if best is None:
-        raise DeixisError(f"{req.name}: the segmenter finds no apex on the timed motion; try another --apex-at")
+        raise DeixisError(f"{req.where() or req.name + ': '}the segmenter finds no apex on the timed motion; try another apex time")
     return best[1], best[2], best[3]
 
 

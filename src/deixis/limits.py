@@ -28,6 +28,8 @@ LIMITS = {
     "environments": Limit(4_096, "DEIXIS_MAX_ENVS", "about 2 GB of simulation state"),
     # Parameters of one network: float32 weights plus Adam's two moments are 12 bytes each.
     "network parameters": Limit(50_000_000, "DEIXIS_MAX_PARAMETERS", "about 600 MB with the optimiser's state"),
+    # Rendered frames are held until encoded: 3 bytes a pixel; 10^9 pixels are 30 s at 1280x720.
+    "video pixels": Limit(1_000_000_000, "DEIXIS_MAX_PIXELS", "about 3 GB of frames held for encoding"),
     # Samples of one rollout (envs x steps) or one batch, each an observation and its bookkeeping (~2 kB).
     "samples": Limit(1_000_000, "DEIXIS_MAX_SAMPLES", "about 2 GB of rollout buffer"),
 }

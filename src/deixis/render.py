@@ -81,15 +81,20 @@ class MotionRenderer:
         self.model = self.humanoid.model
         self.data = mujoco.MjData(self.model)
         self.ghost_data = mujoco.MjData(self.model)
+        # MuJoCo renders into the model's offscreen buffer (1280x720 as built); grow it to the asked size.
+        buffer = self.model.vis.global_
+        buffer.offwidth, buffer.offheight = max(buffer.offwidth, width), max(buffer.offheight, height)
         try:
             self.renderer = mujoco.Renderer(self.model, height, width)
         except Exception as err:  # no EGL device: retry with software rendering
             if os.environ.get("MUJOCO_GL") == "osmesa":
-                raise DeixisError(f"offscreen rendering is unavailable ({err}); install libosmesa6 or an EGL driver") from err
+                raise DeixisError(f"offscreen rendering is unavailable ({' '.join(str(err).split())}); install "
+                                  "libosmesa6 or an EGL driver") from None
             raise DeixisError(
-                f"offscreen rendering with MUJOCO_GL={os.environ.get('MUJOCO_GL')} failed ({err}); "
-                "try MUJOCO_GL=osmesa (Debian: apt-get install libosmesa6)"
-            ) from err
+                f"offscreen rendering of {width}x{height} with MUJOCO_GL={os.environ.get('MUJOCO_GL')} failed "
+                f"({' '.join(str(err).split())}); try a smaller --size, or MUJOCO_GL=osmesa (Debian: apt-get install "
+                "libosmesa6)"
+            ) from None
         self.camera = mujoco.MjvCamera()
         self.camera.lookat[:] = lookat
         self.camera.distance = distance

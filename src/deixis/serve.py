@@ -18,6 +18,7 @@ viser is an optional dependency (``pip install 'deixis[serve]'``); ``require_vis
 from __future__ import annotations
 
 import contextlib
+import errno
 import io
 import socket
 import threading
@@ -87,6 +88,9 @@ def check_port_free(host: str, port: int) -> None:
             raise DeixisError(f"port {port}: not allowed to listen on it (ports below 1024 need root); "
                               "choose another with --port") from None
         except OSError as err:
+            if err.errno == errno.EADDRNOTAVAIL:
+                raise DeixisError(f"--host {host}: not an address of this machine ({err.strerror}); give one of its "
+                                  "own (127.0.0.1, 0.0.0.0 for every interface)") from None
             raise DeixisError(f"port {port} on {host} is already in use ({err.strerror}); choose another with "
                               "--port") from None
 

@@ -20,10 +20,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from deixis.fileio import check_writable_folder
+    from deixis.fileio import check_figure_name, check_writable_folder
     from deixis.training.curves import load_run_summary, plot_learning_curves
 
-    out = Path(args.out)
+    out = check_figure_name(args.out)
     check_writable_folder(out.parent, f"--out {out}")
     summaries = [load_run_summary(r) for r in args.runs]
     plot_learning_curves(summaries, out, x_axis=args.x_axis)

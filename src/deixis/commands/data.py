@@ -138,13 +138,13 @@ def run_plot(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from deixis.default_data import open_dataset
-    from deixis.dataset.figure import FIGURE_SUFFIXES, plot_overview
+    from deixis.dataset.figure import plot_overview
+    from deixis.fileio import check_figure_name
     from deixis.errors import DeixisError
     from deixis.fileio import check_writable_folder
 
     out = Path(args.out)
-    if out.suffix.lower() not in FIGURE_SUFFIXES:
-        raise DeixisError(f"--out {out}: unsupported image format {out.suffix!r}; use one of {', '.join(FIGURE_SUFFIXES)}")
+    check_figure_name(out)
     if out.is_dir():
         raise DeixisError(f"--out {out} is a folder; give an image file name")
     check_writable_folder(out.parent, f"--out {out}")

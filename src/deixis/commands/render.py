@@ -36,7 +36,9 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from deixis.evaluation.single import default_hand, nearest_recorded_movement, parse_duration, parse_target, point
-    from deixis.fileio import check_output_file
+    from deixis.evaluation.protocol import control_steps
+    from deixis.fileio import atomic_paths, check_output_file
+    from deixis.limits import check_size
     from deixis.render import IMAGE_SUFFIXES, VIDEO_SUFFIXES, MotionRenderer, write_strip, write_video
     from deixis.pointing import angle_label
     from deixis.rl.policy import default_policy_name, load_policy
@@ -53,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
     target = parse_target(args.target)
     hand = args.hand or default_hand(target)
     duration = parse_duration(args.duration)
+    check_size("video pixels", control_steps(duration) * args.size[0] * args.size[1], "--duration x --size")
     check_output_file(args.out, force=args.force, flag="--out")
     if args.strip is not None:
         check_output_file(args.strip, force=args.force, flag="--strip")
@@ -69,9 +72,11 @@ def run(args: argparse.Namespace) -> int:
     with MotionRenderer(width, height) as renderer:
         images = renderer.frames(qpos, target=target, ghost_seq=ghost, ghost_offset=(0.0, args.ghost_offset, 0.0),
                                  ray_hand=hand, rule=result.pointing_rule)
-    write_video(images, args.out, fps=1.0 / roll.dt)
-    if args.strip:
-        write_strip(images, args.strip)
+    outputs = [args.out] + ([args.strip] if args.strip else [])
+    with atomic_paths(outputs) as tmps:  # the video and its strip are moved in together, or neither
+        write_video(images, tmps[0], fps=1.0 / roll.dt)
+        if args.strip:
+            write_strip(images, tmps[1])
     print(f"{args.out}: {len(images)} frames of {policy.name}; r_max {result.r_max:.3f}, "
           f"{angle_label(result.pointing_rule)} there {result.angle_deg_at_best:.1f} deg"
           + (f"; strip {args.strip}" if args.strip else ""))

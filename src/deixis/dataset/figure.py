@@ -15,7 +15,6 @@ HAND_COLOURS = {"right": "tab:blue", "left": "tab:orange"}
 
 
 #: Formats ``plot_overview`` writes, by extension (matplotlib picks the format from it).
-FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 
 
 def plot_overview(ds: Dataset, out: str | Path) -> Path:

@@ -54,7 +54,13 @@ def _rows(path: Path, required: tuple[str, ...], optional: tuple[str, ...]) -> l
             if len(values) > len(header):
                 raise FormatError(path, f"line {reader.line_num}: {len(values)} values but the header has "
                                         f"{len(header)} columns ({','.join(header)}); remove the extra values")
-            rows.append((reader.line_num, {key: v.strip() for key, v in zip(header, values)}))
+            short = [key for key in header[len(values):] if key in required]
+            if short:
+                raise FormatError(path, f"line {reader.line_num}: {len(values)} values but the header has "
+                                        f"{len(header)} columns; the row lacks {', '.join(short)}")
+            row = {key: "" for key in header}  # a short row's optional cells are empty
+            row.update({key: v.strip() for key, v in zip(header, values)})
+            rows.append((reader.line_num, row))
         return rows
 
 

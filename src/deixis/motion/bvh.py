@@ -252,6 +252,59 @@ def _normalised_channels(path: Path, text: str) -> _Layout | None:
     return _Layout("\n".join(header + lines[m:data_start] + body) + "\n", notes, translations)
 
 
+def _check_hierarchy(path: Path, text: str) -> None:
+    """Refuse, naming the line, what pybvh would read wrong or report in Python's words: unbalanced braces
+    (a missing ``}`` hangs the next joints elsewhere), a joint name given twice, an OFFSET that is not three
+    finite numbers, a CHANNELS count that is not a whole number or disagrees, a bad ``Frames:`` or ``Frame
+    Time:`` line."""
+    lines = text.splitlines()
+    depth, names, motion = 0, {}, None
+    for i, ln in enumerate(lines, start=1):
+        tok = ln.split()
+        if not tok:
+            continue
+        key = tok[0].upper()
+        if key == "MOTION":
+            motion = i
+            break
+        if key in ("ROOT", "JOINT"):
+            name = " ".join(tok[1:])
+            if name in names:
+                raise FormatError(path, f"line {i}: joint {name!r} appears twice (first on line {names[name]}); "
+                                        "joint names must be unique")
+            names[name] = i
+        elif key == "OFFSET":
+            try:
+                values = [float(v) for v in tok[1:]]
+            except ValueError:
+                values = []
+            if len(values) != 3 or not all(np.isfinite(values)):
+                raise FormatError(path, f"line {i}: OFFSET must be three finite numbers, got {' '.join(tok[1:])[:60]!r}")
+        elif key == "CHANNELS":
+            if len(tok) < 2 or not tok[1].isdigit() or int(tok[1]) != len(tok) - 2:
+                raise FormatError(path, f"line {i}: CHANNELS must give its count and then that many channel names")
+        depth += ln.count("{") - ln.count("}")
+        if depth < 0:
+            raise FormatError(path, f"line {i}: a '}}' closes no joint")
+    if motion is None:
+        return  # pybvh says what is missing
+    if depth != 0:
+        raise FormatError(path, f"line {motion}: the HIERARCHY ends with {depth} joint(s) not closed by '}}' (a "
+                                "truncated or hand-edited file?)")
+    for i, ln in enumerate(lines[motion:motion + 3], start=motion + 1):
+        label, _, value = ln.partition(":")
+        if label.strip().lower() == "frames" and not value.strip().isdigit():
+            raise FormatError(path, f"line {i}: Frames must be a whole number, got {value.strip()[:40]!r}")
+        if label.strip().lower() == "frame time":
+            try:
+                ok = float(value) > 0 and np.isfinite(float(value))
+            except ValueError:
+                ok = False
+            if not ok:
+                raise FormatError(path, f"line {i}: Frame Time must be a positive number of seconds, got "
+                                        f"{value.strip()[:40]!r}")
+
+
 def _parse(path: Path):
     """pybvh's Bvh for ``path`` and the layout changes made for it (or None), every problem a FormatError."""
     import tempfile
@@ -264,6 +317,7 @@ def _parse(path: Path):
     source = path
     try:
         text = path.read_text()
+        _check_hierarchy(path, text)
         layout = _normalised_channels(path, text)
         with warnings.catch_warnings(), tempfile.TemporaryDirectory() as tmp:
             warnings.simplefilter("ignore")

@@ -196,6 +196,9 @@ def _resolve(path: str | Path) -> Path:
     if name is not None:
         return bundled_folder() / f"{name}.pt"
     bundled = ", ".join(bundled_policies()) or "none"
+    if p.is_dir():
+        hint = " (a training run's is policy.pt inside it)" if (p / "policy.pt").is_file() else ""
+        raise FormatError(p, f"is a folder, not a policy file; give the .pt file{hint} or a bundled name ({bundled})")
     raise FormatError(p, f"no such policy file (bundled policies: {bundled})")
 
 
