@@ -33,7 +33,7 @@ from deixis.analysis.segment import SegmentationConfig, segment_clip
 from deixis.body import HANDS
 from deixis.errors import DeixisError, FormatError
 from deixis.evaluation.protocol import CONTROL_HZ, Policy, control_steps, rollout_from_rest
-from deixis.evaluation.single import default_hand
+from deixis.evaluation.single import default_hand, object_problem
 from deixis.motion.clip import MotionClip, Movement, Target
 from deixis.pointing import pose_pointing_angle, pointing_reward
 
@@ -97,13 +97,7 @@ class Generated:
 # ----- targets CSV ----------------------------------------------------------------------------------
 def check_target(target: np.ndarray) -> str | None:
     """Why a target is unusable (the checks of ``--target``), or None."""
-    if not np.all(np.isfinite(target)):
-        return "is not finite"
-    if np.linalg.norm(target[:2]) < 0.3:
-        return "is inside the character; give a point at least 0.3 m away from it"
-    if np.linalg.norm(target) > 20:
-        return "is over 20 m away: targets are in metres, not millimetres"
-    return None
+    return object_problem(target)
 
 
 def read_targets_csv(path: str | Path, apex_at: float | None = None) -> list[Request]:

@@ -20,12 +20,15 @@ from deixis.dataset.staging import check_destination, staged_folder
 from deixis.errors import DeixisError, FormatError
 from deixis.fileio import csv_reader
 from deixis.motion.clip import MotionClip, SpeechEvent, Target
+from deixis.motion.csv_markers import guess_unit
 
 MOTION_EXTENSIONS = (".bvh", ".c3d", ".npz")
 TARGET_COLUMNS = ("take", "target_id", "x", "y", "z")
 TRANSCRIPT_COLUMNS = ("take", "word", "start", "end")
 #: A coordinate beyond this (m) is taken for millimetres or centimetres.
 MAX_TARGET_DISTANCE = 20.0
+#: A target this far below the floor (m) is a wrong up axis, not a calibration's noise.
+FLOOR_TOLERANCE_M = 0.05
 
 
 def _rows(path: Path, required: tuple[str, ...], optional: tuple[str, ...]) -> list[tuple[int, dict[str, str]]]:
@@ -86,7 +89,7 @@ def _read_targets(path: Path, lab: tuple[np.ndarray, float | None] | None = None
     scale = 1.0
     if lab is not None:
         raw = [abs(_number(path, line, row, k)) for line, row in rows for k in ("x", "y", "z")]
-        scale = lab[1] if lab[1] is not None else (1e-3 if raw and max(raw) > MAX_TARGET_DISTANCE else 1.0)
+        scale = lab[1] if lab[1] is not None else guess_unit(np.array(raw), path)[0]
     for line, row in rows:
         take, tid = row["take"], row["target_id"]
         if not take or not tid:
@@ -97,6 +100,9 @@ def _read_targets(path: Path, lab: tuple[np.ndarray, float | None] | None = None
         if np.abs(p).max() > MAX_TARGET_DISTANCE:
             raise FormatError(path, f"line {line}: target {tid!r} lies {np.abs(p).max():.0f} m away; positions must be "
                               "in metres (these look like millimetres or centimetres: divide them)")
+        if p[2] < -FLOOR_TOLERANCE_M:
+            raise FormatError(path, f"line {line}: target {tid!r} lies {-p[2]:.2f} m below the floor (z is the height "
+                                    "above it; check the up axis with --up)")
         onset = _number(path, line, row, "onset") if row.get("onset") else None
         if onset is not None and onset < 0:
             raise FormatError(path, f"line {line}: onset {onset:g} s of target {tid!r} is negative; give seconds from "

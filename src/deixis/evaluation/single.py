@@ -47,14 +47,35 @@ class PointResult:
         return dict(self.__dict__)
 
 
+#: Where an object to point at (a target, a distractor) may be: within this many metres of the character...
+MAX_OBJECT_DISTANCE_M = 20.0
+#: ...and at least this far from its vertical axis (closer is inside the body).
+MIN_OBJECT_RADIUS_M = 0.3
+#: Two objects closer than this are one: an observer could not tell them apart.
+MIN_OBJECT_SEPARATION_M = 0.05
+
+
+def object_problem(point: np.ndarray) -> str | None:
+    """Why ``point`` cannot be an object to point at, or None: not finite, below the floor, inside the
+    character, or farther than ``MAX_OBJECT_DISTANCE_M`` (millimetres given as metres)."""
+    if point.shape != (3,) or not np.all(np.isfinite(point)):
+        return "is not three finite numbers"
+    if point[2] < 0:
+        return "is below the floor (z is the height above it, in metres)"
+    if np.linalg.norm(point[:2]) < MIN_OBJECT_RADIUS_M:
+        return f"is inside the character; give a point at least {MIN_OBJECT_RADIUS_M:g} m away from it"
+    if np.linalg.norm(point) > MAX_OBJECT_DISTANCE_M:
+        return f"is over {MAX_OBJECT_DISTANCE_M:g} m away: targets are in metres, not millimetres"
+    return None
+
+
 def parse_target(values: list[float]) -> np.ndarray:
     target = np.asarray(values, float)
     if target.shape != (3,) or not np.all(np.isfinite(target)):
         raise DeixisError("--target needs three finite numbers X Y Z in metres (x forward, y left, z up)")
-    if np.linalg.norm(target[:2]) < 0.3:
-        raise DeixisError(f"--target {values} is inside the character; give a point at least 0.3 m away from it")
-    if np.linalg.norm(target) > 20:
-        raise DeixisError(f"--target {values} is over 20 m away: targets are in metres, not millimetres")
+    problem = object_problem(target)
+    if problem:
+        raise DeixisError(f"--target {' '.join(f'{v:g}' for v in target)} {problem}")
     return target
 
 
@@ -87,6 +108,14 @@ def parse_distractors(values: list[list[float]] | None, policy: Policy, target: 
         objects = np.asarray(values, float)
         if not np.all(np.isfinite(objects)):
             raise DeixisError("--distractor needs three finite numbers X Y Z in metres")
+        for obj in objects:
+            where = f"--distractor {' '.join(f'{v:g}' for v in obj)}"
+            problem = object_problem(obj)
+            if problem:
+                raise DeixisError(f"{where} {problem}")
+            if np.linalg.norm(obj - target) < MIN_OBJECT_SEPARATION_M:
+                raise DeixisError(f"{where} is on the target (within {MIN_OBJECT_SEPARATION_M * 100:g} cm); place it "
+                                  "apart")
         if len(objects) > slots:
             raise DeixisError(f"policy {policy.name!r} observes at most {slots} distractors, got {len(objects)}")
         return objects

@@ -119,6 +119,24 @@ def _unit_scale(path: Path, point_params: dict[str, Any]) -> tuple[float, str]:
     return UNIT_SCALE[unit], unit
 
 
+def _announced_frames(path: Path) -> int | None:
+    """The frame count of a C3D file's own header (first and last frame, 16-bit words 4 and 5, in the byte
+    order its parameter section names), or None where the header cannot say (over 65535 frames, unreadable).
+    ezc3d reads a truncated file's frames without a word; this is what it should have held."""
+    import struct
+
+    try:
+        with open(path, "rb") as f:
+            head = f.read(512)
+            f.seek(max(0, (head[0] - 1) * 512) + 3)
+            processor = f.read(1)
+        first, last = struct.unpack((">" if processor == b"\x56" else "<") + "HH", head[6:10])
+    except (OSError, IndexError, struct.error):
+        return None
+    n = last - first + 1
+    return n if 0 < n < 65535 else None
+
+
 def read_c3d(path: str | Path) -> MarkerTake:
     """Read the labelled marker trajectories of a C3D file into a MarkerTake (metres, NaN = occluded)."""
     import ezc3d
@@ -134,6 +152,10 @@ def read_c3d(path: str | Path) -> MarkerTake:
         raise FormatError(path, f"not a readable C3D file, truncated or damaged ({err})") from None
     if points.ndim != 3 or points.shape[1] == 0 or points.shape[2] == 0:
         raise FormatError(path, "the C3D file has no marker points (POINT:USED is 0 or there are no frames)")
+    announced = _announced_frames(path)
+    if announced is not None and points.shape[2] < announced:
+        raise FormatError(path, f"truncated: its header announces {announced} frames, the file holds "
+                                f"{points.shape[2]}; export it again")
     if not (rate > 0):
         rates = point_params.get("RATE", {}).get("value", [])
         rate = float(rates[0]) if len(rates) else 0.0
