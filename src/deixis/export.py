@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import DeixisError
-from deixis.fileio import atomic_path, check_output_file
+from deixis.fileio import atomic_paths, check_output_file
 
 SIDECAR_FORMAT = "deixis-onnx-policy"
 SIDECAR_VERSION = 1
@@ -163,7 +163,7 @@ def export_onnx(policy, path: str | Path, force: bool = False) -> tuple[Path, Pa
     path, side = check_onnx_output(path, force)
     module = _graph_module(policy)
     info = describe(policy, path.name)
-    with atomic_path(path) as tmp_onnx, atomic_path(side) as tmp_side:
+    with atomic_paths([path, side]) as (tmp_onnx, tmp_side):  # the graph and its sidecar move in together
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # torch's notices that this exporter is deprecated

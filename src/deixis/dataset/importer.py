@@ -157,6 +157,20 @@ def _is_marker_csv(path: Path) -> bool:
     return is_marker_csv(path)
 
 
+def _csv_hint(path: Path) -> str:
+    """Why a CSV's first line does not look like a marker CSV's, when it can be told."""
+    try:
+        with open(path, encoding="utf-8-sig", errors="replace") as f:
+            first = f.readline()
+    except OSError:
+        return ""
+    if ";" in first and "," not in first:
+        return " (its columns are separated by ';': save it with ',' separators)"
+    if "\t" in first and "," not in first:
+        return " (its columns are separated by tabs: save it with ',' separators)"
+    return " (its first line has no NAME.X/.Y/.Z columns, and it is not a Motive or Vicon export)"
+
+
 def _lab_frame(marker_csvs: list[Path], csv_options: dict) -> tuple[str | None, str | float | None]:
     """The up axis and unit of the targets given in the lab frame: the user's, else what the marker CSVs state
     (a Motive export: y up and its Length Units; Vicon: z up, millimetres) when they agree."""
@@ -204,6 +218,10 @@ def import_folder(src: str | Path, out: str | Path, task: str = "single", force:
     marker_csvs = sorted(p for p in src.glob("*.csv") if p.is_file() and p != targets_csv and _is_marker_csv(p))
     takes = sorted([p for p in src.iterdir() if p.suffix.lower() in MOTION_EXTENSIONS and p.is_file()] + marker_csvs)
     if not takes:
+        other = sorted(p for p in src.glob("*.csv") if p.is_file() and p != targets_csv)
+        if other:
+            raise FormatError(other[0], f"not recognised as a marker CSV{_csv_hint(other[0])} and {src} holds no "
+                                        f"other recordings ({', '.join(MOTION_EXTENSIONS)} files or marker CSVs)")
         raise DeixisError(f"{src} holds no recordings ({', '.join(MOTION_EXTENSIONS)} files or marker CSVs)")
     names = [p.stem for p in takes]
     dupes = sorted({n for n in names if names.count(n) > 1})

@@ -221,6 +221,10 @@ def _read_header(path: Path, reader) -> _Header:
 
 
 def _plain_header(path: Path, header: list[str]) -> _Header:
+    for sep, name in ((";", "';'"), ("\t", "tabs")):
+        if len(header) == 1 and sep in header[0]:
+            raise FormatError(path, f"line 1: its columns are separated by {name}, not commas; save it as a "
+                                    "comma-separated CSV")
     markers = coordinate_columns(header)
     if not markers:
         raise FormatError(path, "line 1: no coordinate columns (NAME.X/.Y/.Z, NAME_x/_y/_z or NAME X/Y/Z), and "
