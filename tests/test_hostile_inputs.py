@@ -8,7 +8,6 @@ from __future__ import annotations
 import fcntl
 import json
 import os
-import re
 import subprocess
 import sys
 import time
@@ -18,10 +17,9 @@ import numpy as np
 import pytest
 
 from analysis_fixtures import pointing_take
+from contract import assert_one_line_error, src_env, tiny_clip, tree
 from deixis import cli
-from deixis.body import N_JOINTS
 from deixis.dataset import Dataset
-from deixis.motion import MotionClip
 from deixis.motion.clip import Movement, Target
 from deixis.motion.npz import write_npz
 
@@ -31,31 +29,13 @@ TARGET = ["--target", "1.5", "-0.5", "1.4"]
 
 
 # ----- helpers ------------------------------------------------------------------------------------
-def tiny_clip(n: int = 10) -> MotionClip:
-    """A still clip: n frames at 30 fps ((n - 1) / 30 s)."""
-    return MotionClip(30.0, np.tile([0, 0, 0.89], (n, 1)), np.tile([1.0, 0, 0, 0], (n, 1)), np.zeros((n, N_JOINTS)))
-
-
 def run_cli(capsys, *args) -> tuple[int, str, str]:
-    rc = cli.main([str(a) for a in args])
+    try:
+        rc = cli.main([str(a) for a in args])
+    except SystemExit as exit_:  # argparse: a bad flag
+        rc = exit_.code
     captured = capsys.readouterr()
     return rc, captured.out, captured.err
-
-
-def assert_one_line_error(rc: int, err: str, phrase: str | None = None) -> str:
-    assert rc != 0
-    lines = err.strip("\n").splitlines()
-    assert len(lines) == 1, err
-    assert "Traceback" not in err and not any(re.match(r"\s+File", line) for line in lines), err
-    assert lines[0].startswith("deixis: error: "), err
-    if phrase:
-        assert phrase in lines[0], lines[0]
-    return lines[0]
-
-
-def tree(root: Path) -> dict[str, bytes | None]:
-    """Every path under ``root`` with its bytes (None for folders): what a refusal must leave as it was."""
-    return {str(p.relative_to(root)): (p.read_bytes() if p.is_file() else None) for p in sorted(root.rglob("*"))}
 
 
 @pytest.fixture
@@ -153,7 +133,148 @@ def _pickled_module(p):
     return ["point", *TARGET, "--policy", p / "m.pt"], "m.pt: not a deixis policy file (it stores Python objects"
 
 
+# ----- files of the data-import and conversion probes (also mutated by the fuzz suite) ------------------
+MARKERS = "time,RFIN.X,RFIN.Y,RFIN.Z,RHAND.X,RHAND.Y,RHAND.Z\n"
+
+
+def marker_csv_text(rows: int = 60, rate: float = 30.0, scale: float = 1.0, times=None) -> str:
+    """A marker CSV of two markers standing still at hand height (metres times ``scale``)."""
+    times = [i / rate for i in range(rows)] if times is None else times
+    lines = [f"{t:g},{0.3 * scale:g},{-0.2 * scale:g},{1.0 * scale:g},{0.25 * scale:g},{-0.2 * scale:g},"
+             f"{1.0 * scale:g}" for t in times]
+    return MARKERS + "\n".join(lines) + "\n"
+
+
+def marker_recordings(root: Path, text: str, targets: str = "take,target_id,x,y,z\ntake1,t1,1.5,-0.5,1.4\n") -> Path:
+    src = root / "rec"
+    src.mkdir()
+    (src / "take1.csv").write_text(text)
+    (src / "targets.csv").write_text(targets)
+    return src
+
+
+def bvh_text(edit=None) -> str:
+    """The deixis rig's BVH of a still clip, with ``edit(lines) -> lines`` applied."""
+    import tempfile
+
+    from deixis.motion.bvh import write_bvh
+
+    with tempfile.TemporaryDirectory() as tmp:
+        write_bvh(tiny_clip(), Path(tmp) / "x.bvh")
+        lines = (Path(tmp) / "x.bvh").read_text().splitlines()
+    return "\n".join(edit(lines) if edit else lines) + "\n"
+
+
+def _replace_line(prefix: str, new: str, which: int = 0):
+    def edit(lines):
+        hits = [i for i, ln in enumerate(lines) if ln.strip().startswith(prefix)]
+        lines[hits[which]] = lines[hits[which]].split(prefix)[0] + new
+        return lines
+    return edit
+
+
+def _drop_line(text: str, which: int = -1):
+    def edit(lines):
+        hits = [i for i, ln in enumerate(lines[: lines.index("MOTION")]) if ln.strip() == text]
+        del lines[hits[which]]
+        return lines
+    return edit
+
+
+def c3d_bytes(frames: int = 100) -> bytes:
+    import tempfile
+
+    from deixis.motion.c3d import MarkerTake, write_c3d
+
+    take = MarkerTake(100.0, ["RFIN", "RHAND"], np.random.default_rng(0).normal(size=(frames, 2, 3)))
+    with tempfile.TemporaryDirectory() as tmp:
+        write_c3d(take, Path(tmp) / "x.c3d")
+        return (Path(tmp) / "x.c3d").read_bytes()
+
+
+def _convert_file(name: str, content, phrase: str, *flags: str):
+    def build(p):
+        data = content() if callable(content) else content
+        (p / name).write_bytes(data if isinstance(data, bytes) else data.encode())
+        return ["convert", p / name, p / "out.npz", *flags], phrase
+    return build
+
+
+def _import_markers(text: str, phrase: str, *flags: str, targets: str | None = None):
+    def build(p):
+        src = marker_recordings(p, text, *([targets] if targets else []))
+        return ["data", "import", src, "--out", p / "ds", *flags], phrase
+    return build
+
+
+def _generate_csv(text: str, phrase: str):
+    def build(p):
+        (p / "t.csv").write_text(text)
+        return ["generate", "--targets", p / "t.csv", "--out", p / "g"], phrase
+    return build
+
+
+LIMIT = "over the limit of"
+HUGE_LIST = ",".join(f"{0.5 + i * 0.001:g}" for i in range(2000))
+ALIAS_BOMB = ("description: &a [" + ",".join(['"lol"'] * 9) + "]\nsim:\n"
+              + "".join(f"  w_{c}: &{c} [" + ",".join([f"*{p}"] * 9) + "]\n" for p, c in zip("abcdefgh", "bcdefghi")))
+
+
 PROBES = {
+    # sizes implied by flags, configs and files: bounded before anything is allocated (deixis.limits)
+    "sweep_azimuth_step_tiny": lambda p: (["sweep", "dm4", "--azimuth-step", "0.001", "--out", p / "sw"],
+                                          "3,240,000 targets, over the limit of 5,000"),
+    "sweep_many_heights": lambda p: (["sweep", "dm4", "--heights", HUGE_LIST, "--out", p / "sw"], LIMIT),
+    "sweep_heights_nan": lambda p: (["sweep", "dm4", "--heights", "nan", "--out", p / "sw"], "finite numbers"),
+    "evaluate_referential_targets": lambda p: (["evaluate", "dm4", "--referential", "--referential-targets",
+                                                "100000000", "--out", p / "ev"], "DEIXIS_MAX_TARGETS"),
+    "train_num_envs": _train("train:\n  num_envs: 1000000\n", "train.num_envs implies 1,000,000 environments"),
+    "train_num_envs_1e11": _train("train:\n  num_envs: 1.0e+11\n", "environments, over the limit"),
+    "train_actor_hidden": _train("ppo:\n  actor_hidden: [100000000, 64]\n", "network parameters, over the limit"),
+    "train_rollout_samples": _train("train:\n  num_envs: 4000\n  steps_per_iteration: 4000\n", "samples, over"),
+    "train_seed_flag_huge": lambda p: (["train", "quick", "--out", p / "run", "--seed", "1" + "0" * 23],
+                                       "--seed: must be a whole number from 0 to 4294967295"),
+    "train_seed_config_huge": _train("train:\n  seed: 1.0e+23\n", "train.seed must be a whole number in [0, "),
+    "generate_frames": lambda p: (["generate", *TARGET, "--apex-at", "599", "--fps", "1000", "--out", p / "g.npz"],
+                                  "frames, over the limit of 200,000"),
+    "convert_bvh_frame_time": _convert_file("x.bvh", lambda: bvh_text(_replace_line("Frame Time:", "Frame Time: 1e9")),
+                                            "frames, over the limit", "--fps", "30"),
+    "import_rate_huge": _import_markers(marker_csv_text(), "frames, over the limit", "--rate", "1e9"),
+    "import_time_jump": _import_markers(marker_csv_text(times=[i / 30 for i in range(30)] +
+                                                        [1e6 + i / 30 for i in range(30)]), "frames, over the limit"),
+    # configs: a YAML alias chain is one short line; a key given twice is refused
+    "train_alias_bomb": _train(ALIAS_BOMB, "description must be a string, got ['lol', 'lol'"),
+    "train_duplicate_key": _train("sim:\n  w_task: 0.3\n  w_task: 0.5\n", "duplicate key 'w_task' (first on line 2)"),
+    # tracebacks before: a short CSV row, an unsupported figure format, a flag of the wrong type
+    "generate_short_row": _generate_csv("name,x,y,z\na,1.5,-0.5\n", "t.csv: line 2: 3 values but the header has 4"),
+    "import_short_row": _import("take,target_id,x,y,z\ntake1,t1,1.5,-0.5\n", "targets.csv: line 2: 4 values but"),
+    "curves_format": lambda p: (["curves", "dm4", "--out", p / "c.xyz"], "unsupported image format (extension '.xyz')"),
+    "curves_no_extension": lambda p: (["curves", "dm4", "--out", p / "curves"], "(no extension)"),
+    "argparse_bad_float": lambda p: (["convert", "in.npz", "out.npz", "--fps", "abc"], "invalid float value: 'abc'"),
+    # data that was read wrong without a word
+    "csv_milliseconds": _import_markers(marker_csv_text(times=[i * 8.333 for i in range(60)]), "name it time_ms"),
+    "csv_far_cell": _import_markers(marker_csv_text().replace("0.3,", "1e300,", 1), "line 2: RFIN X is 1e+300 m"),
+    "csv_duplicate_marker": _import_markers(marker_csv_text().replace("RHAND.Z", "RFIN.Z", 1),
+                                            "columns 4 and 7 both hold RFIN Z"),
+    "csv_one_time": _import_markers(marker_csv_text(times=[0.5] * 238), "its 238 data rows all share one time"),
+    "csv_semicolons": _import_markers(marker_csv_text().replace(",", ";"), "separated by ';', not commas"),
+    "target_below_floor_csv": _import("take,target_id,x,y,z\ntake1,t1,1.5,-0.5,-1\n", "1.00 m below the floor"),
+    "target_below_floor_flag": lambda p: (["point", "--target", "1.5", "-0.5", "-0.5"], "below the floor"),
+    "c3d_truncated": _convert_file("x.c3d", lambda: c3d_bytes()[: int(len(c3d_bytes()) * 0.8)],
+                                   "truncated: its header announces 100 frames, the file holds 80"),
+    "bvh_missing_brace": _convert_file("x.bvh", lambda: bvh_text(_drop_line("}", 3)), "not closed by '}'"),
+    "bvh_duplicate_joint": _convert_file("x.bvh", lambda: bvh_text(_replace_line("JOINT", "JOINT chest", 3)),
+                                         "joint 'chest' appears twice"),
+    "bvh_nan_offset": _convert_file("x.bvh", lambda: bvh_text(_replace_line("OFFSET", "OFFSET nan 0 0", 2)),
+                                    "x.bvh: line 12: OFFSET must be three finite numbers"),
+    "bvh_frames_text": _convert_file("x.bvh", lambda: bvh_text(_replace_line("Frames:", "Frames: 1.5")),
+                                     "Frames must be a whole number, got '1.5'"),
+    # messages that pointed elsewhere
+    "evaluate_dataset_is_a_file": lambda p: ((p / "passwd").write_text("root:x:0:0\n") and None) or
+        (["evaluate", "dm4", "--dataset", p / "passwd", "--out", p / "ev"], "is a file, not a dataset folder"),
+    "serve_host_not_here": lambda p: (["serve", "--host", "192.0.2.1"], "--host 192.0.2.1: not an address of this"),
+    "policy_is_a_folder": lambda p: ((p / "runs").mkdir() or None) or
+        (["point", *TARGET, "--policy", p / "runs"], "is a folder, not a policy file"),
     # existing outputs are never replaced without --force
     "convert_existing_npz": _convert_existing(".npz"),
     "convert_existing_bvh": _convert_existing(".bvh"),
@@ -229,7 +350,7 @@ def test_a_bad_input_is_refused_in_one_line_and_leaves_nothing(tmp_path, capsys,
     before = tree(work)
     rc, out, err = run_cli(capsys, *argv)
     line = assert_one_line_error(rc, err, phrase)
-    assert "weights_only" not in line
+    assert "weights_only" not in line and len(line) <= 700  # a value is quoted short (a YAML alias chain)
     assert tree(work) == before  # no output, no temporary file, no run folder; existing files byte-identical
     assert not (work / "run").exists()
 
@@ -308,8 +429,7 @@ def test_two_imports_into_one_folder_at_once_the_second_refuses(tmp_path):
     (the same code, ``staged_folder``, places ``data synth``'s output)."""
     src = recordings(tmp_path, GOOD_TARGETS)
     out = tmp_path / "ds"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(cli.__file__).parents[1]),
-                                                        os.environ.get("PYTHONPATH", "")])}
+    env = src_env()
     lock = os.open(tmp_path, os.O_RDONLY)
     fcntl.flock(lock, fcntl.LOCK_EX)  # hold the commit until both have built their copy
     try:
@@ -332,3 +452,62 @@ def test_two_imports_into_one_folder_at_once_the_second_refuses(tmp_path):
     assert_one_line_error(2, loser_err, f"{out} was written by another command while this one ran")
     assert (out / "dataset.json").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ds", "rec"]  # no staging folder left behind
+
+
+# ----- distractors: each must be an object the character could point among ---------------------------
+@pytest.mark.parametrize("where, phrase", [
+    (["1e300", "0", "1"], "is over 20 m away"), (["100", "0", "1"], "is over 20 m away"),
+    (["0.1", "0", "1"], "is inside the character"), (["1.5", "-0.5", "1.41"], "is on the target (within 5 cm)"),
+    (["1.5", "0.5", "-0.2"], "is below the floor"),
+])
+def test_a_distractor_that_is_no_object_is_refused(tmp_path, capsys, where, phrase):
+    rc, _, err = run_cli(capsys, "point", *TARGET, "--policy", "context", "--distractor", *where)
+    assert_one_line_error(rc, err, f"--distractor {' '.join(f'{float(v):g}' for v in where)} {phrase}")
+
+
+# ----- a guess is said; a limit can be raised on purpose --------------------------------------------
+def test_centimetres_are_read_as_centimetres_and_the_guess_is_said(tmp_path, capsys):
+    src = marker_recordings(tmp_path, marker_csv_text(scale=100.0),
+                            targets="take,target_id,x,y,z\ntake1,t1,150,-50,140\n")
+    rc, _, err = run_cli(capsys, "data", "import", src, "--out", tmp_path / "ds")
+    assert rc == 0, err
+    assert err.count("deixis: warning:") == 2 and "positions read as cm" in err and "--unit" in err
+    ds = Dataset.open(tmp_path / "ds")
+    hand = ds.load_markers("take1").positions[0, 1]  # RHAND at (0.25, -0.2, 1.0) m
+    assert np.allclose(np.abs(hand), [0.25, 0.2, 1.0])
+    assert ds.take_entry("take1").kind == "markers"
+
+
+def test_one_broken_cell_does_not_turn_a_take_into_millimetres(tmp_path, capsys):
+    """The unit is guessed from the 99th percentile, so the 1e300 cell is refused by its line, not obeyed."""
+    text = marker_csv_text(rows=200).splitlines()
+    text[100] = text[100].replace("0.3,", "1e300,", 1)
+    src = marker_recordings(tmp_path, "\n".join(text) + "\n")
+    rc, _, err = run_cli(capsys, "data", "import", src, "--out", tmp_path / "ds")
+    assert_one_line_error(rc, err, "take1.csv: line 101: RFIN X is 1e+300 m from the origin (read as m (detected))")
+
+
+def test_a_limit_is_raised_on_purpose_with_its_environment_variable(tmp_path, capsys, monkeypatch):
+    write_npz(tiny_clip(), tmp_path / "x.npz")  # 10 frames at 30 fps: 19 at 60
+    monkeypatch.setenv("DEIXIS_MAX_FRAMES", "12")
+    rc, _, err = run_cli(capsys, "convert", tmp_path / "x.npz", tmp_path / "y.npz", "--fps", "60")
+    assert_one_line_error(rc, err, "implies 19 frames, over the limit of 12 (about 1 GB; 28 minutes at 120 Hz); ask "
+                                   "for fewer, or set DEIXIS_MAX_FRAMES=19 to go beyond it on purpose")
+    monkeypatch.setenv("DEIXIS_MAX_FRAMES", "19")
+    rc, _, err = run_cli(capsys, "convert", tmp_path / "x.npz", tmp_path / "y.npz", "--fps", "60")
+    assert rc == 0, err
+    monkeypatch.setenv("DEIXIS_MAX_FRAMES", "many")
+    rc, _, err = run_cli(capsys, "convert", tmp_path / "x.npz", tmp_path / "z.npz", "--fps", "60")
+    assert_one_line_error(rc, err, "DEIXIS_MAX_FRAMES='many' must be a whole number")
+
+
+def test_render_is_not_limited_to_the_models_offscreen_buffer(tmp_path, capsys):
+    pytest.importorskip("mujoco")
+    rc, _, err = run_cli(capsys, "render", "dm4", *TARGET, "--out", tmp_path / "v.gif", "--size", "1288", "728",
+                         "--duration", "0.25")
+    if rc != 0 and "OpenGL" in err or "offscreen rendering is unavailable" in err:
+        pytest.skip(err)
+    assert rc == 0, err
+    from PIL import Image
+
+    assert Image.open(tmp_path / "v.gif").size == (1288, 728)

@@ -56,8 +56,8 @@ def run(args: argparse.Namespace) -> int:
     if args.referential:
         check_size("targets", n_targets, "--referential-targets")
     check_writable_folder(Path(args.out), f"--out {args.out}")  # before the (long) evaluation
-    policies = [load_policy(p) for p in args.policies]
     ds = open_dataset(args.dataset)
+    policies = [load_policy(p) for p in args.policies]
     result = evaluate(policies, ds, Path(args.out), horizon=args.horizon, selection=args.selection,
                       allow_train_targets=args.allow_train_targets, progress=print)
     if args.referential:

@@ -65,7 +65,7 @@ def object_problem(point: np.ndarray) -> str | None:
     if np.linalg.norm(point[:2]) < MIN_OBJECT_RADIUS_M:
         return f"is inside the character; give a point at least {MIN_OBJECT_RADIUS_M:g} m away from it"
     if np.linalg.norm(point) > MAX_OBJECT_DISTANCE_M:
-        return f"is over {MAX_OBJECT_DISTANCE_M:g} m away: targets are in metres, not millimetres"
+        return f"is over {MAX_OBJECT_DISTANCE_M:g} m away: positions are in metres, not millimetres"
     return None
 
 
