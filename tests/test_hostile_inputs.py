@@ -8,6 +8,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -511,3 +512,114 @@ def test_render_is_not_limited_to_the_models_offscreen_buffer(tmp_path, capsys):
     from PIL import Image
 
     assert Image.open(tmp_path / "v.gif").size == (1288, 728)
+
+
+# ----- two writers at once, and Ctrl-C as a person presses it ---------------------------------------
+def _deixis(*args, **kwargs) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "deixis.cli", *[str(a) for a in args]], env=src_env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+
+
+def _wait_for(condition, procs, seconds: float = 120) -> bool:
+    """Poll ``condition()`` until it holds (True) or a process ends or time runs out (False)."""
+    deadline = time.time() + seconds
+    while time.time() < deadline:
+        if condition():
+            return True
+        if any(p.poll() is not None for p in procs):
+            return False
+        time.sleep(0.005)
+    return False
+
+
+def _temporaries(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
+
+
+def test_two_generates_into_one_file_at_once_the_second_refuses(tmp_path):
+    """Both pass the start-up check (the file does not exist yet); the folder's lock, held here until both are
+    writing, makes them commit one after the other, and the second finds the first's file and refuses."""
+    out = tmp_path / "cc.bvh"
+    lock = os.open(tmp_path, os.O_RDONLY)
+    fcntl.flock(lock, fcntl.LOCK_EX)
+    try:
+        procs = [_deixis("generate", *TARGET, "--duration", "0.5", "--policy", policy, "--out", out)
+                 for policy in ("dm4", "dm32")]
+        both = _wait_for(lambda: len([p for p in tmp_path.glob(".cc.*.bvh") if not p.name.startswith("..")]) == 2,
+                         procs)
+    finally:
+        fcntl.flock(lock, fcntl.LOCK_UN)
+        os.close(lock)
+    results = [p.communicate(timeout=120) + (p.returncode,) for p in procs]
+    assert both, results
+    assert sorted(rc for _, _, rc in results) == [0, 2], results
+    loser = next(err for _, err, rc in results if rc == 2)
+    assert_one_line_error(2, loser, f"{out} was written by another command while this one ran")
+    winner = next(stdout for stdout, _, rc in results if rc == 0)
+    policy = "dm4" if "dm4" in winner else "dm32"
+    assert out.read_text().startswith("HIERARCHY") and policy in winner
+    assert [p.name for p in tmp_path.iterdir()] == ["cc.bvh"]  # no temporary file of the loser
+
+
+def _interrupt_when(proc: subprocess.Popen, condition) -> bool:
+    """Send SIGINT to the command's process group, as Ctrl-C in a terminal does, once ``condition()`` holds."""
+    hit = _wait_for(condition, [proc])
+    if hit:
+        os.killpg(proc.pid, signal.SIGINT)
+    return hit
+
+
+@on_linux
+def test_ctrl_c_while_a_sweep_writes_leaves_the_earlier_sweep_whole(tmp_path, capsys):
+    grid = ["--azimuth-step", "120", "--heights", "1.3", "--distances", "2", "--out", tmp_path / "sw"]
+    rc, _, err = run_cli(capsys, "sweep", "dm4", *grid)
+    assert rc == 0, err
+    before = tree(tmp_path / "sw")
+    proc = _deixis("sweep", "amp-fr", *grid, start_new_session=True)
+    # sweep.json's temporary is written before the figure is drawn: Ctrl-C then falls between the two files.
+    hit = _interrupt_when(proc, lambda: any(p.stat().st_size for p in (tmp_path / "sw").glob(".sweep.*.json")))
+    _, err = proc.communicate(timeout=120)
+    assert hit, err
+    assert proc.returncode == 130 and err == "deixis: interrupted\n", err
+    assert tree(tmp_path / "sw") == before  # the dm4 pair, byte for byte; no temporary left
+
+
+@on_linux
+def test_ctrl_c_while_generate_replaces_a_folder_keeps_every_earlier_file(tmp_path, capsys):
+    csv = tmp_path / "t.csv"
+    csv.write_text("name,x,y,z\n" + "".join(f"m{i},{1.5 + 0.1 * i},-0.5,1.3\n" for i in range(8)))
+    out = tmp_path / "g"
+    rc, _, err = run_cli(capsys, "generate", "--targets", csv, "--out", out, "--policy", "dm4", "--duration", "0.5",
+                         "--format", "bvh")
+    assert rc == 0, err
+    before = tree(out)
+    proc = _deixis("generate", "--targets", csv, "--out", out, "--policy", "dm32", "--duration", "0.5", "--format",
+                   "bvh", "--force", start_new_session=True)
+    hit = _interrupt_when(proc, lambda: any(p.stat().st_size for p in out.glob("..m*.bvh")) or
+                          any(p.stat().st_size for p in out.glob(".m*.bvh")))
+    _, err = proc.communicate(timeout=120)
+    assert hit, err
+    if proc.returncode == 0:  # Ctrl-C came during the moves, which it waits for: the whole new set is there
+        assert set(tree(out)) == set(before) and all(tree(out)[k] != before[k] for k in before)
+    else:
+        assert proc.returncode == 130 and err == "deixis: interrupted\n", err
+        assert tree(out) == before
+    assert _temporaries(out) == []
+
+
+@on_linux
+def test_ctrl_c_during_start_up_is_one_line(tmp_path):
+    """SIGINT once the command modules are being imported (numpy is mapped), before any work."""
+    proc = _deixis("sweep", "dm4", "--out", tmp_path / "sw", start_new_session=True)
+
+    def importing() -> bool:
+        try:
+            return "numpy" in Path(f"/proc/{proc.pid}/maps").read_text()
+        except OSError:
+            return False
+
+    hit = _interrupt_when(proc, importing)
+    _, err = proc.communicate(timeout=120)
+    assert hit, err
+    assert proc.returncode == 130 and err == "deixis: interrupted\n", err
+    assert not (tmp_path / "sw").exists()

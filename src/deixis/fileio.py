@@ -109,13 +109,15 @@ def atomic_paths(paths: Sequence[str | Path]) -> Iterator[list[Path]]:
     try:
         for path in paths:
             make_folder(path.parent, str(path))
-            try:
-                fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix="".join(path.suffixes) or ".tmp",
-                                           dir=path.parent)
-            except OSError as err:
-                raise DeixisError(f"{path}: cannot write there ({_os_reason(err)}); choose a writable location") from None
-            os.close(fd)
-            tmps.append(Path(tmp))
+            with sigint_deferred():  # a temporary made is a temporary recorded, to be removed
+                try:
+                    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix="".join(path.suffixes) or ".tmp",
+                                               dir=path.parent)
+                except OSError as err:
+                    raise DeixisError(f"{path}: cannot write there ({_os_reason(err)}); choose a writable "
+                                      "location") from None
+                os.close(fd)
+                tmps.append(Path(tmp))
             os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual permissions
         yield list(tmps)
         with contextlib.ExitStack() as stack:
@@ -132,9 +134,10 @@ def atomic_paths(paths: Sequence[str | Path]) -> Iterator[list[Path]]:
     except OSError as err:
         raise DeixisError(f"{paths[0] if paths else '?'}: cannot write ({_os_reason(err)})") from None
     finally:
-        for tmp in tmps:
-            if tmp.exists():
-                tmp.unlink()
+        with sigint_deferred():
+            for tmp in tmps:
+                if tmp.exists():
+                    tmp.unlink()
 
 
 @contextlib.contextmanager

@@ -36,7 +36,8 @@ def staged_folder(out: str | Path, force: bool = False) -> Iterator[Path]:
     check_destination(out, force)
     make_folder(out.parent)
     try:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+        with sigint_deferred():  # the finally below must know of every folder made
+            tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     except OSError as err:
         raise DeixisError(f"{out}: cannot write in {out.parent} ({err.strerror}); choose a writable location") from None
     try:
