@@ -141,6 +141,31 @@ def atomic_paths(paths: Sequence[str | Path]) -> Iterator[list[Path]]:
 
 
 @contextlib.contextmanager
+def staged_files(folder: str | Path) -> Iterator[Path]:
+    """Yield an empty hidden folder inside ``folder`` to write a set of outputs into (files that may be read
+    back and appended to while the set is made); when the block succeeds, move every file of it into
+    ``folder`` together (``atomic_paths``: under the lock, Ctrl-C held), replacing files of those names and
+    leaving others. A failure or Ctrl-C leaves ``folder`` as it was."""
+    folder = make_folder(folder)
+    with sigint_deferred():
+        try:
+            stage = Path(tempfile.mkdtemp(prefix=".stage.", dir=folder))
+        except OSError as err:
+            raise DeixisError(f"{folder}: cannot write in it ({_os_reason(err)}); choose a writable location") from None
+    try:
+        yield stage
+        files = sorted(p for p in stage.rglob("*") if p.is_file() and not p.name.startswith("."))
+        with atomic_paths([folder / p.relative_to(stage) for p in files]) as tmps:
+            for staged, tmp in zip(files, tmps):
+                os.replace(staged, tmp)
+    finally:
+        with sigint_deferred():
+            import shutil
+
+            shutil.rmtree(stage, ignore_errors=True)
+
+
+@contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path with the same suffix as ``path``; move it onto ``path`` only on success.
 

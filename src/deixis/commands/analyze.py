@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     from deixis.analysis.segment import SegmentationConfig
     from deixis.default_data import open_dataset
     from deixis.errors import DeixisError
-    from deixis.fileio import check_writable_folder
+    from deixis.fileio import check_writable_folder, staged_files
 
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -75,19 +75,23 @@ def run(args: argparse.Namespace) -> int:
         if labels:
             markers.setdefault(hand, {})["hand"] = [x.strip() for x in labels.split(",") if x.strip()]
     analysis = analyze_dataset(ds, config, markers=markers or None)
-    data = write_report(analysis, out, figures=not args.no_figures)
+    check = None
+    with staged_files(out) as stage:  # the report, tables and figures replace an earlier report's together
+        data = write_report(analysis, stage, figures=not args.no_figures)
+        if args.check:
+            import json
+
+            from deixis.analysis.validate import compare_with_ground_truth
+            from deixis.fileio import write_text_atomic
+
+            check = compare_with_ground_truth(analysis, truth)
+            write_text_atomic(stage / "ground_truth_check.json", json.dumps(check, indent=1) + "\n")
     print(tb.tables_i_ii_markdown(data))
     for note in analysis.notes:
         print(f"note: {note}")
-    if args.check:
-        from deixis.analysis.validate import compare_with_ground_truth, format_check
+    if check is not None:
+        from deixis.analysis.validate import format_check
 
-        import json
-
-        from deixis.fileio import write_text_atomic
-
-        check = compare_with_ground_truth(analysis, truth)
-        write_text_atomic(out / "ground_truth_check.json", json.dumps(check, indent=1) + "\n")
         print(format_check(check))
     if args.write_back:
         n = write_back(ds, analysis)

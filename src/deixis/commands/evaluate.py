@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     from deixis.errors import DeixisError
     from deixis.evaluation.referential import DEFAULT_TARGETS, evaluate_referential
     from deixis.evaluation.runner import evaluate, row_names
-    from deixis.fileio import check_writable_folder, write_text_atomic
+    from deixis.fileio import check_writable_folder, staged_files, write_text_atomic
     from deixis.limits import check_size
     from deixis.observer import DEFAULT_VIEWPOINT
     from deixis.rl.policy import load_policy
@@ -58,15 +58,18 @@ def run(args: argparse.Namespace) -> int:
     check_writable_folder(Path(args.out), f"--out {args.out}")  # before the (long) evaluation
     ds = open_dataset(args.dataset)
     policies = [load_policy(p) for p in args.policies]
-    result = evaluate(policies, ds, Path(args.out), horizon=args.horizon, selection=args.selection,
-                      allow_train_targets=args.allow_train_targets, progress=print)
-    if args.referential:
-        paths = evaluate_referential(policies, row_names(policies), result.episodes, Path(args.out), n_targets,
-                                     args.viewpoint or DEFAULT_VIEWPOINT, synthetic=ds.synthetic, progress=print)
-        markdown = result.paths["markdown"]
-        write_text_atomic(markdown, markdown.read_text() + "\nTable V (referential accuracy among distractors): "
-                          "see [referential.md](referential.md), figure referential.png.\n")
-        result.paths.update(paths)
+    out = Path(args.out)
+    with staged_files(out) as stage:  # the tables, figures and JSON of one run replace an earlier run's together
+        result = evaluate(policies, ds, stage, horizon=args.horizon, selection=args.selection,
+                          allow_train_targets=args.allow_train_targets, progress=print)
+        if args.referential:
+            paths = evaluate_referential(policies, row_names(policies), result.episodes, stage, n_targets,
+                                         args.viewpoint or DEFAULT_VIEWPOINT, synthetic=ds.synthetic, progress=print)
+            markdown = result.paths["markdown"]
+            write_text_atomic(markdown, markdown.read_text() + "\nTable V (referential accuracy among distractors): "
+                              "see [referential.md](referential.md), figure referential.png.\n")
+            result.paths.update(paths)
+    result.paths = {kind: out / Path(path).relative_to(stage) for kind, path in result.paths.items()}
     print(result.paths["markdown"].read_text())
     if args.referential:
         print(result.paths["referential_md"].read_text())
