@@ -89,15 +89,16 @@ def run_export(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from deixis.default_data import open_dataset
-    from deixis.fileio import check_writable_folder
+    from deixis.fileio import check_writable_folder, staged_files
     from deixis.motion.bvh import write_bvh
 
     out = Path(args.bvh)
     check_writable_folder(out, f"--bvh {out}")
     ds = open_dataset(args.dataset)
     names = [n for n in ds.take_names() if ds.take_entry(n).kind == "motion"]
-    for name in tqdm(names, desc="export", unit="take"):
-        write_bvh(ds.load_take(name), out / f"{name}.bvh")
+    with staged_files(out) as stage:  # every take's file, moved in together
+        for name in tqdm(names, desc="export", unit="take"):
+            write_bvh(ds.load_take(name), stage / f"{name}.bvh")
     print(f"wrote {len(names)} BVH files to {out}")
     return 0
 
