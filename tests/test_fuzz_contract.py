@@ -21,6 +21,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from contract import ProbeServer, tiny_clip, tree
+from deixis.limits import LIMITS
 from deixis.motion.npz import write_npz
 from test_hostile_inputs import TARGET, bvh_text, c3d_bytes, marker_csv_text, marker_recordings
 
@@ -95,6 +96,12 @@ def _sweep_grid(draw) -> list[str]:
     return [f"--{kind}", ",".join(["1.3" if kind == "heights" else "2"] * n)]
 
 
+def _generate_frames(draw) -> list[str]:
+    """An --apex-at and --fps each in range whose frames together pass the limit."""
+    fps = draw(st.floats(LIMITS["frames"].default / 590, 1000))
+    return ["--apex-at", repr(draw(st.floats(LIMITS["frames"].default / fps + 1e-6, 600))), "--fps", repr(fps)]
+
+
 BAD_FLAGS = {
     "sweep": [
         lambda d: ["--azimuth-step", d(numbers(1e-9, 360))],
@@ -106,7 +113,7 @@ BAD_FLAGS = {
         lambda d: ["--fps", d(numbers(1, 1000))],
         lambda d: ["--apex-at", d(numbers(1e-9, 600))],
         lambda d: ["--duration", d(numbers(0.2 + 1e-9, 60))],
-        lambda d: ["--apex-at", repr(d(st.floats(400, 600))), "--fps", repr(d(st.floats(340, 1000)))],  # frames
+        _generate_frames,
         lambda d: ["--out", d(st.sampled_from(["x.xyz", "noext", "/proc/x.npz", "."]))],
     ],
     "point": [

@@ -193,6 +193,14 @@ def c3d_bytes(frames: int = 100) -> bytes:
         return (Path(tmp) / "x.c3d").read_bytes()
 
 
+def c3d_with_dimensions(ndims: int) -> bytes:
+    """A C3D file whose FORCE_PLATFORM:CAL_MATRIX claims ``ndims`` dimensions (ezc3d crashed on 128)."""
+    data = bytearray(c3d_bytes(40))
+    at = data.index(b"CAL_MATRIX") + len(b"CAL_MATRIX") + 3  # the offset word, the type, then the dimensions
+    data[at] = ndims
+    return bytes(data)
+
+
 def _convert_file(name: str, content, phrase: str, *flags: str):
     def build(p):
         data = content() if callable(content) else content
@@ -237,7 +245,7 @@ PROBES = {
                                        "--seed: must be a whole number from 0 to 4294967295"),
     "train_seed_config_huge": _train("train:\n  seed: 1.0e+23\n", "train.seed must be a whole number in [0, "),
     "generate_frames": lambda p: (["generate", *TARGET, "--apex-at", "599", "--fps", "1000", "--out", p / "g.npz"],
-                                  "frames, over the limit of 200,000"),
+                                  "frames, over the limit of 100,000"),
     "convert_bvh_frame_time": _convert_file("x.bvh", lambda: bvh_text(_replace_line("Frame Time:", "Frame Time: 1e9")),
                                             "frames, over the limit", "--fps", "30"),
     "import_rate_huge": _import_markers(marker_csv_text(), "frames, over the limit", "--rate", "1e9"),
@@ -263,6 +271,8 @@ PROBES = {
     "target_below_floor_flag": lambda p: (["point", "--target", "1.5", "-0.5", "-0.5"], "below the floor"),
     "c3d_truncated": _convert_file("x.c3d", lambda: c3d_bytes()[: int(len(c3d_bytes()) * 0.8)],
                                    "truncated: its header announces 100 frames, the file holds 80"),
+    "c3d_damaged_parameter": _convert_file("x.c3d", lambda: c3d_with_dimensions(128),
+                                           "damaged parameter at byte 932: type 4, 128 dimensions"),
     "bvh_missing_brace": _convert_file("x.bvh", lambda: bvh_text(_drop_line("}", 3)), "not closed by '}'"),
     "bvh_duplicate_joint": _convert_file("x.bvh", lambda: bvh_text(_replace_line("JOINT", "JOINT chest", 3)),
                                          "joint 'chest' appears twice"),
@@ -492,7 +502,7 @@ def test_a_limit_is_raised_on_purpose_with_its_environment_variable(tmp_path, ca
     write_npz(tiny_clip(), tmp_path / "x.npz")  # 10 frames at 30 fps: 19 at 60
     monkeypatch.setenv("DEIXIS_MAX_FRAMES", "12")
     rc, _, err = run_cli(capsys, "convert", tmp_path / "x.npz", tmp_path / "y.npz", "--fps", "60")
-    assert_one_line_error(rc, err, "implies 19 frames, over the limit of 12 (about 1 GB; 28 minutes at 120 Hz); ask "
+    assert_one_line_error(rc, err, "implies 19 frames, over the limit of 12 (about 0.6 GB; 14 minutes at 120 Hz); ask "
                                    "for fewer, or set DEIXIS_MAX_FRAMES=19 to go beyond it on purpose")
     monkeypatch.setenv("DEIXIS_MAX_FRAMES", "19")
     rc, _, err = run_cli(capsys, "convert", tmp_path / "x.npz", tmp_path / "y.npz", "--fps", "60")

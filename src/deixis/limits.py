@@ -22,8 +22,9 @@ class Limit:
 LIMITS = {
     # A sweep or referential target costs a rollout and about 0.4 MB of records: 5,000 are ~2 GB and minutes.
     "targets": Limit(5_000, "DEIXIS_MAX_TARGETS", "about 2 GB and an hour of rollouts"),
-    # A motion frame (qpos, markers, analysis curves) costs about 5 kB all told: 200,000 are ~1 GB, 28 min at 120 Hz.
-    "frames": Limit(200_000, "DEIXIS_MAX_FRAMES", "about 1 GB; 28 minutes at 120 Hz"),
+    # A motion frame costs about 6 kB all told (qpos, markers, the analysis curves of generate: 160,000 frames
+    # took 1.26 GB there): 100,000 are ~0.6 GB, 14 minutes at 120 Hz.
+    "frames": Limit(100_000, "DEIXIS_MAX_FRAMES", "about 0.6 GB; 14 minutes at 120 Hz"),
     # Each simulated environment holds a MuJoCo model and data (~0.5 MB) and its share of the rollout buffer.
     "environments": Limit(4_096, "DEIXIS_MAX_ENVS", "about 2 GB of simulation state"),
     # Parameters of one network: float32 weights plus Adam's two moments are 12 bytes each.

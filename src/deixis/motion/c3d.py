@@ -137,11 +137,64 @@ def _announced_frames(path: Path) -> int | None:
     return n if 0 < n < 65535 else None
 
 
+#: The C3D format allows parameters of at most this many dimensions.
+MAX_C3D_DIMENSIONS = 7
+
+
+def _check_parameters(path: Path) -> None:
+    """Walk a C3D file's parameter section (groups and parameters, each with the offset to the next) and
+    refuse one whose records do not fit it: ezc3d reads such a file out of bounds and crashes the process
+    (a segmentation fault, no message), where this is one line."""
+    import struct
+
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise FormatError(path, f"cannot be read ({err.strerror})") from None
+    if len(data) < 512 or data[1] != 0x50:
+        raise FormatError(path, "not a readable C3D file (its header's second byte is not 0x50)")
+    start = (data[0] - 1) * 512
+    if data[0] < 2 or start + 4 > len(data):
+        raise FormatError(path, f"not a readable C3D file (its header points at a parameter section, block "
+                                f"{data[0]}, beyond the file)")
+    end = min(len(data), start + max(1, data[start + 2]) * 512)
+    order = ">" if data[start + 3] == 86 else "<"
+    pos = start + 4
+    while pos + 2 <= end:
+        n, group = struct.unpack_from("bb", data, pos)
+        if n == 0:
+            return
+        here = pos + 2 + abs(n)
+        if here + 2 > end:
+            break
+        (offset,) = struct.unpack_from(order + "h", data, here)
+        record_end = here + offset if offset > 0 else end
+        if group > 0:  # a parameter: type, dimensions, data
+            if here + 4 > end:
+                break
+            kind, ndims = struct.unpack_from("bB", data, here + 2)
+            if kind not in (-1, 1, 2, 4) or ndims > MAX_C3D_DIMENSIONS or here + 4 + ndims > record_end:
+                raise FormatError(path, f"damaged parameter at byte {pos}: type {kind}, {ndims} dimensions; "
+                                        "export the file again")
+            size = abs(kind)
+            for d in data[here + 4:here + 4 + ndims]:
+                size *= d
+            if here + 4 + ndims + size > record_end:
+                raise FormatError(path, f"damaged parameter at byte {pos}: its {size} bytes of data overrun the "
+                                        "next record; export the file again")
+        if offset <= 0:
+            return
+        pos = here + offset
+    raise FormatError(path, "not a readable C3D file, truncated or damaged (its parameter section ends early); "
+                            "export it again")
+
+
 def read_c3d(path: str | Path) -> MarkerTake:
     """Read the labelled marker trajectories of a C3D file into a MarkerTake (metres, NaN = occluded)."""
     import ezc3d
 
     path = Path(path)
+    _check_parameters(path)
     try:
         c3d = ezc3d.c3d(str(path))
         point_params = c3d["parameters"]["POINT"]
