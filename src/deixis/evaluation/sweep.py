@@ -192,11 +192,24 @@ def plot_sweep(result: Sweep, path: Path) -> Path:
     return path
 
 
+def _strict(value):
+    """``value`` with every float that is not finite (NaN, infinity) replaced by None (JSON's null)."""
+    if isinstance(value, dict):
+        return {k: _strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict(v) for v in value]
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.ndarray):
+        return _strict(value.tolist())
+    return value
+
+
 def write_sweep(result: Sweep, out_dir: Path, grid: dict) -> dict[str, Path]:
     """``sweep.json`` and ``sweep.png`` in ``out_dir``, moved in together: an interrupted sweep leaves the
-    earlier pair, never one of each. The JSON is strict (``allow_nan=False``)."""
+    earlier pair, never one of each. The JSON is strict: a value that is not finite is written as null."""
     paths = {"json": out_dir / "sweep.json", "figure": out_dir / "sweep.png"}
     with atomic_paths(list(paths.values())) as (json_tmp, figure_tmp):
-        json_tmp.write_text(json.dumps(result.to_dict(grid), indent=1, allow_nan=False) + "\n")
+        json_tmp.write_text(json.dumps(_strict(result.to_dict(grid)), indent=1, allow_nan=False) + "\n")
         plot_sweep(result, figure_tmp)
     return paths
