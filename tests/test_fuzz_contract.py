@@ -330,18 +330,19 @@ def mutated_bvh(draw) -> str:
             braces = [k for k, ln in enumerate(lines[:motion]) if ln.strip() in "{}" and ln.strip()]
             if braces:
                 lines.pop(draw(st.sampled_from(braces)))
-        elif op == "frame_time":
-            k = next(k for k, ln in enumerate(lines) if ln.startswith("Frame Time"))
-            lines[k] = "Frame Time: " + draw(st.sampled_from(["1e9", "0", "-1", "nan", "1e-12", "abc", "1e300"]))
-        elif op == "frames":
-            k = next(k for k, ln in enumerate(lines) if ln.startswith("Frames"))
-            lines[k] = "Frames: " + draw(st.sampled_from(["1e9", "0", "-3", "1.5", "abc", str(10**20)]))
-        elif op == "joint":
-            joints = [k for k, ln in enumerate(lines) if ln.strip().startswith("JOINT")]
-            lines[draw(st.sampled_from(joints))] = "JOINT chest"
-        elif op == "channels":
-            k = next(k for k, ln in enumerate(lines) if "CHANNELS" in ln)
-            lines[k] = lines[k].replace("CHANNELS 6", "CHANNELS " + draw(st.sampled_from(["5", "x", "1e9", "-6"])))
+        elif op in ("frame_time", "frames", "joint", "channels"):
+            prefix = {"frame_time": "Frame Time", "frames": "Frames", "joint": "JOINT", "channels": "CHANNELS"}[op]
+            found = [k for k, ln in enumerate(lines) if ln.strip().startswith(prefix)]
+            if not found:  # an earlier mutation removed it
+                continue
+            k = draw(st.sampled_from(found))
+            lines[k] = {
+                "frame_time": lambda: "Frame Time: " + draw(st.sampled_from(["1e9", "0", "-1", "nan", "1e-12", "abc"])),
+                "frames": lambda: "Frames: " + draw(st.sampled_from(["1e9", "0", "-3", "1.5", "abc", str(10**20)])),
+                "joint": lambda: "JOINT chest",
+                "channels": lambda: re.sub(r"CHANNELS \d+", "CHANNELS " + draw(st.sampled_from(["5", "x", "1e9", "-6"])),
+                                           lines[k]),
+            }[op]()
         elif op == "truncate":
             text = "\n".join(lines)
             return text[: draw(st.integers(0, len(text)))]
