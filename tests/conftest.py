@@ -2,17 +2,21 @@ import os
 import tempfile
 
 import pytest
-from hypothesis import HealthCheck, settings
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-# The fuzz suite (tests/test_fuzz_contract.py): CI's profile is fixed-seed and fits its time; `--hypothesis-profile
-# deep` draws over ten times as many probes, at random.
-_FUZZ = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
-                                                   HealthCheck.data_too_large, HealthCheck.filter_too_much])
-settings.register_profile("ci", max_examples=40, derandomize=True, database=None, print_blob=True, **_FUZZ)
-settings.register_profile("deep", max_examples=500, **_FUZZ)
-settings.load_profile("ci")
+try:
+    from hypothesis import HealthCheck, settings
+except ImportError:  # no dev extra: only tests/test_fuzz_contract.py needs it
+    settings = None
+if settings is not None:
+    # The fuzz suite (tests/test_fuzz_contract.py): CI's profile is fixed-seed and fits its time;
+    # `--hypothesis-profile deep` draws over ten times as many probes, at random.
+    _FUZZ = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
+                                                       HealthCheck.data_too_large, HealthCheck.filter_too_much])
+    settings.register_profile("ci", max_examples=40, derandomize=True, database=None, print_blob=True, **_FUZZ)
+    settings.register_profile("deep", max_examples=500, **_FUZZ)
+    settings.load_profile("ci")
 
 
 def pytest_configure(config):

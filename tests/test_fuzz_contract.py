@@ -17,8 +17,10 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
+
+pytest.importorskip("hypothesis")  # the dev extra
+from hypothesis import given  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
 
 from contract import ProbeServer, tiny_clip, tree
 from deixis.limits import LIMITS
