@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import DeixisError
-from deixis.fileio import atomic_path, check_output_file
+from deixis.fileio import atomic_paths, check_output_file
 
 SIDECAR_FORMAT = "deixis-onnx-policy"
 SIDECAR_VERSION = 2
@@ -427,8 +427,8 @@ def export_onnx(policy, path: str | Path, force: bool = False) -> tuple[Path, Pa
     config = SimConfig.from_dict(policy.sim_config)
     module = _graph_module(policy)
     info = describe(policy, path.name)
-    with (atomic_path(path) as tmp_onnx, atomic_path(side) as tmp_side, atomic_path(paths["state"]) as tmp_state,
-          atomic_path(paths["mjcf"]) as tmp_mjcf):
+    # the graphs, the MJCF and the sidecar move in together (or none of them)
+    with atomic_paths([path, side, paths["state"], paths["mjcf"]]) as (tmp_onnx, tmp_side, tmp_state, tmp_mjcf):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # torch's notices that this exporter is deprecated

@@ -40,7 +40,7 @@ from deixis.body import HANDS
 from deixis.errors import DeixisError, FormatError
 from deixis.evaluation.protocol import (CONTROL_HZ, Policy, control_steps, observes_withdrawal, policy_rule,
                                         qpos_clip, rollout_from_rest, with_rest)
-from deixis.evaluation.single import default_hand
+from deixis.evaluation.single import default_hand, object_problem
 from deixis.motion.clip import MotionClip, Movement, Target
 from deixis.pointing import RULES, pose_pointing_angle, pointing_reward
 
@@ -77,6 +77,13 @@ class Request:
     apex_at: float | None = None
     line: int | None = None  # its line in a targets CSV
     hold: float | None = None  # s held after the apex before the target is withdrawn; None = no withdrawal
+    source: str | None = None  # that CSV
+
+    def where(self) -> str:
+        """Where the request came from, for a message: ``targets.csv: line 3: name: `` (nothing for --target)."""
+        if self.line is None:
+            return ""
+        return f"{self.source + ': ' if self.source else ''}line {self.line}: {self.name}: "
 
 
 @dataclass
@@ -103,13 +110,7 @@ class Generated:
 # ----- targets CSV ----------------------------------------------------------------------------------
 def check_target(target: np.ndarray) -> str | None:
     """Why a target is unusable (the checks of ``--target``), or None."""
-    if not np.all(np.isfinite(target)):
-        return "is not finite"
-    if np.linalg.norm(target[:2]) < 0.3:
-        return "is inside the character; give a point at least 0.3 m away from it"
-    if np.linalg.norm(target) > 20:
-        return "is over 20 m away: targets are in metres, not millimetres"
-    return None
+    return object_problem(target)
 
 
 def read_targets_csv(path: str | Path, apex_at: float | None = None, hold: float | None = None) -> list[Request]:
@@ -148,7 +149,7 @@ def read_targets_csv(path: str | Path, apex_at: float | None = None, hold: float
         held = _number(path, line, row, "hold") if row.get("hold") else hold
         if held is not None and not 0 <= held <= HOLD_MAX_S:
             raise FormatError(path, f"line {line}: hold {held:g} s of {name!r} must be between 0 and {HOLD_MAX_S:g} s")
-        out.append(Request(name, target, hand, at, line, held))
+        out.append(Request(name, target, hand, at, line, held, str(path)))
     return out
 
 
@@ -259,7 +260,8 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
                                  withdraw=withdrawn)
     out = []
     for i, req in enumerate(tqdm(requests, desc="generate", unit="motion", disable=not progress)):
-        where = f"{req.name}: " if req.line is not None else ""
+        where = req.where()
+        flag = "apex_at" if req.line is not None else "--apex-at"
         motion = qpos_clip(roll.qpos[i], 1.0 / roll.dt)
         notes = ["the character fell"] if roll.fell[i] else []
         if holding[i]:
@@ -273,7 +275,7 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
         if phases is None or phases["apex"] is None:
             if req.apex_at is not None:
                 raise DeixisError(f"{where}the policy's motion toward this target shows no pointing movement with an "
-                                  f"apex within {duration:g} s (the segmenter finds none); --apex-at cannot be met; "
+                                  f"apex within {duration:g} s (the segmenter finds none); {flag} cannot be met; "
                                   "try a longer --duration")
             notes.append("no pointing movement with an apex found in the motion")
             rise, frames, clip = float("nan"), 0, motion
@@ -282,9 +284,9 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
             frames, clip = 0, motion
             if req.apex_at is not None:
                 if req.apex_at < rise - 0.5 / fps:
-                    raise DeixisError(f"{where}--apex-at {req.apex_at:g} s is too early: this policy's apex comes "
+                    raise DeixisError(f"{where}{flag} {req.apex_at:g} s is too early: this policy's apex comes "
                                       f"{rise:.3f} s after the target's onset (from rest); the earliest possible "
-                                      f"--apex-at is {rise:.3f} s")
+                                      f"{flag} is {rise:.3f} s")
                 frames, clip, phases = _timed(motion, req, rise, fps)
         phases = after_onset(phases, frames / fps)
         meta = {"generated_by": "deixis generate", "policy": policy.name, "target": [float(v) for v in req.target],
@@ -338,22 +340,18 @@ def _timed(motion: MotionClip, req: Request, rise: float, fps: float) -> tuple[i
             best = (error, frames, clip, phases)
         frames = max(0, frames - int(round(error * fps)))
     if best is None:
-        raise DeixisError(f"{req.name}: the segmenter finds no apex on the timed motion; try another --apex-at")
+        raise DeixisError(f"{req.where() or req.name + ': '}the segmenter finds no apex on the timed motion; try another apex time")
     return best[1], best[2], best[3]
 
 
 def write_all(results: list[Generated], paths: list[Path], progress: bool = False) -> None:
-    """Write every motion atomically by its path's extension; if one write fails, remove those this call wrote."""
+    """Write every motion by its path's extension, all moved into place together at the end: a failure or
+    Ctrl-C part way leaves every earlier file as it was (``fileio.atomic_paths``)."""
     from tqdm import tqdm
 
+    from deixis.fileio import atomic_paths
     from deixis.motion.io import save
 
-    written: list[Path] = []
-    try:
-        for result, path in zip(tqdm(results, desc="write", unit="file", disable=not progress), paths):
-            save(result.clip, path)
-            written.append(path)
-    except BaseException:
-        for path in written:
-            path.unlink(missing_ok=True)
-        raise
+    with atomic_paths(paths) as tmps:
+        for result, tmp in zip(tqdm(results, desc="write", unit="file", disable=not progress), tmps):
+            save(result.clip, tmp)

@@ -22,10 +22,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from deixis.fileio import check_writable_folder
+    from deixis.fileio import check_figure_name, check_writable_folder
     from deixis.training.curves import load_runs, plot_learning_curves
 
-    out = Path(args.out)
+    out = check_figure_name(args.out)
     check_writable_folder(out.parent, f"--out {out}")
     groups = [g for r in args.runs for g in load_runs(r)]
     plot_learning_curves(groups, out, x_axis=args.x_axis)

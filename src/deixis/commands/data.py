@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from deixis.commands import add_bvh_options, bvh_options
+from deixis.commands import add_bvh_options, bvh_options, seed
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -13,7 +13,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     s = dsub.add_parser("synth", help="generate the synthetic pointing dataset")
     s.add_argument("--out", required=True, help="output dataset folder")
-    s.add_argument("--seed", type=int, default=0, help="random seed (same seed, same bytes; default 0)")
+    s.add_argument("--seed", type=seed, default=0, help="random seed (same seed, same bytes; default 0)")
     s.add_argument("--distribution", choices=("paper", "sphere"), default="paper",
                    help="paper: the paper's structure and kinematics (the default dataset); sphere: those movements "
                         "with skewed strokes plus generated ones at -75..+75 degrees elevation all around")
@@ -51,7 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     q = dsub.add_parser("selections", help="(re)build a dataset's train/val/test and experiment selections and "
                                           "write them into its index")
     q.add_argument("dataset", help="dataset folder (an imported one after segmentation, for instance)")
-    q.add_argument("--seed", type=int, default=0, help="seed of the held-out draws (default 0)")
+    q.add_argument("--seed", type=seed, default=0, help="seed of the held-out draws (default 0)")
     q.set_defaults(func=run_selections)
 
     f = dsub.add_parser("plot", help="overview figure: target positions and hand-speed profiles")
@@ -93,15 +93,16 @@ def run_export(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from deixis.default_data import open_dataset
-    from deixis.fileio import check_writable_folder
+    from deixis.fileio import check_writable_folder, staged_files
     from deixis.motion.bvh import write_bvh
 
     out = Path(args.bvh)
     check_writable_folder(out, f"--bvh {out}")
     ds = open_dataset(args.dataset)
     names = [n for n in ds.take_names() if ds.take_entry(n).kind == "motion"]
-    for name in tqdm(names, desc="export", unit="take"):
-        write_bvh(ds.load_take(name), out / f"{name}.bvh")
+    with staged_files(out) as stage:  # every take's file, moved in together
+        for name in tqdm(names, desc="export", unit="take"):
+            write_bvh(ds.load_take(name), stage / f"{name}.bvh")
     print(f"wrote {len(names)} BVH files to {out}")
     return 0
 
@@ -142,13 +143,13 @@ def run_plot(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from deixis.default_data import open_dataset
-    from deixis.dataset.figure import FIGURE_SUFFIXES, plot_overview
+    from deixis.dataset.figure import plot_overview
+    from deixis.fileio import check_figure_name
     from deixis.errors import DeixisError
     from deixis.fileio import check_writable_folder
 
     out = Path(args.out)
-    if out.suffix.lower() not in FIGURE_SUFFIXES:
-        raise DeixisError(f"--out {out}: unsupported image format {out.suffix!r}; use one of {', '.join(FIGURE_SUFFIXES)}")
+    check_figure_name(out)
     if out.is_dir():
         raise DeixisError(f"--out {out} is a folder; give an image file name")
     check_writable_folder(out.parent, f"--out {out}")

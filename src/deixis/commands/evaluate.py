@@ -56,7 +56,8 @@ def run(args: argparse.Namespace) -> int:
     from deixis.evaluation.groups import MAX_PER_GROUP
     from deixis.evaluation.referential import DEFAULT_TARGETS, evaluate_referential
     from deixis.evaluation.runner import evaluate, row_names
-    from deixis.fileio import check_writable_folder, write_text_atomic
+    from deixis.fileio import check_writable_folder, staged_files, write_text_atomic
+    from deixis.limits import check_size
     from deixis.observer import DEFAULT_VIEWPOINT
     from deixis.rl.policy import load_policy
 
@@ -69,24 +70,29 @@ def run(args: argparse.Namespace) -> int:
     n_targets = DEFAULT_TARGETS if args.referential_targets is None else args.referential_targets
     if args.referential and n_targets < 1:
         raise DeixisError(f"--referential-targets must be at least 1, got {n_targets}")
+    if args.referential:
+        check_size("targets", n_targets, "--referential-targets")
     if args.group_targets is not None and not 1 <= args.group_targets <= MAX_PER_GROUP:
         raise DeixisError(f"--group-targets must be between 1 and {MAX_PER_GROUP} per region, got {args.group_targets}")
     check_writable_folder(Path(args.out), f"--out {args.out}")  # before the (long) evaluation
-    policies = [load_policy(p) for p in args.policies]
     ds = open_dataset(args.dataset)
-    result = evaluate(policies, ds, Path(args.out), horizon=args.horizon, selection=args.selection,
-                      allow_train_targets=args.allow_train_targets, progress=print, kinematics=args.kinematics)
-    if args.referential:
-        paths = evaluate_referential(policies, row_names(policies), result.episodes, Path(args.out), n_targets,
-                                     args.viewpoint or DEFAULT_VIEWPOINT, seed=args.referential_seed or 0,
-                                     synthetic=ds.synthetic, progress=print)
-        markdown = result.paths["markdown"]
-        write_text_atomic(markdown, markdown.read_text() + "\nTable V (referential accuracy among distractors): "
-                          "see [referential.md](referential.md), figure referential.png.\n")
-        result.paths.update(paths)
-    if args.group_targets is not None:
-        result.paths.update(_write_groups(policies, result.episodes, args.selection, args.group_targets,
-                                          Path(args.out), ds.synthetic))
+    policies = [load_policy(p) for p in args.policies]
+    out = Path(args.out)
+    with staged_files(out) as stage:  # the tables, figures and JSON of one run replace an earlier run's together
+        result = evaluate(policies, ds, stage, horizon=args.horizon, selection=args.selection,
+                          allow_train_targets=args.allow_train_targets, progress=print, kinematics=args.kinematics)
+        if args.referential:
+            paths = evaluate_referential(policies, row_names(policies), result.episodes, stage, n_targets,
+                                         args.viewpoint or DEFAULT_VIEWPOINT, seed=args.referential_seed or 0,
+                                         synthetic=ds.synthetic, progress=print)
+            markdown = result.paths["markdown"]
+            write_text_atomic(markdown, markdown.read_text() + "\nTable V (referential accuracy among distractors): "
+                              "see [referential.md](referential.md), figure referential.png.\n")
+            result.paths.update(paths)
+        if args.group_targets is not None:
+            result.paths.update(_write_groups(policies, result.episodes, args.selection, args.group_targets, stage,
+                                              ds.synthetic))
+    result.paths = {kind: out / Path(path).relative_to(stage) for kind, path in result.paths.items()}
     print(result.paths["markdown"].read_text())
     if "groups_md" in result.paths:
         print(result.paths["groups_md"].read_text())

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 
+from deixis.commands import seed
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     from deixis.experiments import ALIASES, experiment_names
@@ -21,7 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("config", metavar="CONFIG", help="experiment name or YAML path")
     p.add_argument("--out", default=None, help="output folder (default: runs/<experiment name>)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
-    p.add_argument("--seed", type=int, default=None, help="random seed (default: the config's train.seed)")
+    p.add_argument("--seed", type=seed, default=None, help="random seed (default: the config's train.seed)")
     add_budget_arguments(p)
     p.add_argument("--sim-threads", type=int, default=None,
                    help="MuJoCo threads (sim.nthread; 0 = all CPUs); results do not depend on it")

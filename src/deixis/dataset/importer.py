@@ -20,12 +20,15 @@ from deixis.dataset.staging import check_destination, staged_folder
 from deixis.errors import DeixisError, FormatError
 from deixis.fileio import csv_reader
 from deixis.motion.clip import MotionClip, SpeechEvent, Target
+from deixis.motion.csv_markers import guess_unit
 
 MOTION_EXTENSIONS = (".bvh", ".c3d", ".npz")
 TARGET_COLUMNS = ("take", "target_id", "x", "y", "z")
 TRANSCRIPT_COLUMNS = ("take", "word", "start", "end")
 #: A coordinate beyond this (m) is taken for millimetres or centimetres.
 MAX_TARGET_DISTANCE = 20.0
+#: A target this far below the floor (m) is a wrong up axis, not a calibration's noise.
+FLOOR_TOLERANCE_M = 0.05
 
 
 def _rows(path: Path, required: tuple[str, ...], optional: tuple[str, ...]) -> list[tuple[int, dict[str, str]]]:
@@ -54,7 +57,13 @@ def _rows(path: Path, required: tuple[str, ...], optional: tuple[str, ...]) -> l
             if len(values) > len(header):
                 raise FormatError(path, f"line {reader.line_num}: {len(values)} values but the header has "
                                         f"{len(header)} columns ({','.join(header)}); remove the extra values")
-            rows.append((reader.line_num, {key: v.strip() for key, v in zip(header, values)}))
+            short = [key for key in header[len(values):] if key in required]
+            if short:
+                raise FormatError(path, f"line {reader.line_num}: {len(values)} values but the header has "
+                                        f"{len(header)} columns; the row lacks {', '.join(short)}")
+            row = {key: "" for key in header}  # a short row's optional cells are empty
+            row.update({key: v.strip() for key, v in zip(header, values)})
+            rows.append((reader.line_num, row))
         return rows
 
 
@@ -76,7 +85,7 @@ def _read_targets(path: Path, lab: tuple[np.ndarray, float | None] | None = None
     scale = 1.0
     if lab is not None:
         raw = [abs(_number(path, line, row, k)) for line, row in rows for k in ("x", "y", "z")]
-        scale = lab[1] if lab[1] is not None else (1e-3 if raw and max(raw) > MAX_TARGET_DISTANCE else 1.0)
+        scale = lab[1] if lab[1] is not None else guess_unit(np.array(raw), path)[0]
     for line, row in rows:
         take, tid = row["take"], row["target_id"]
         if not take or not tid:
@@ -87,6 +96,9 @@ def _read_targets(path: Path, lab: tuple[np.ndarray, float | None] | None = None
         if np.abs(p).max() > MAX_TARGET_DISTANCE:
             raise FormatError(path, f"line {line}: target {tid!r} lies {np.abs(p).max():.0f} m away; positions must be "
                               "in metres (these look like millimetres or centimetres: divide them)")
+        if p[2] < -FLOOR_TOLERANCE_M:
+            raise FormatError(path, f"line {line}: target {tid!r} lies {-p[2]:.2f} m below the floor (z is the height "
+                                    "above it; check the up axis with --up)")
         onset = _number(path, line, row, "onset") if row.get("onset") else None
         if onset is not None and onset < 0:
             raise FormatError(path, f"line {line}: onset {onset:g} s of target {tid!r} is negative; give seconds from "
@@ -137,6 +149,20 @@ def _is_marker_csv(path: Path) -> bool:
     return is_marker_csv(path)
 
 
+def _csv_hint(path: Path) -> str:
+    """Why a CSV's first line does not look like a marker CSV's, when it can be told."""
+    try:
+        with open(path, encoding="utf-8-sig", errors="replace") as f:
+            first = f.readline()
+    except OSError:
+        return ""
+    if ";" in first and "," not in first:
+        return " (its columns are separated by ';': save it with ',' separators)"
+    if "\t" in first and "," not in first:
+        return " (its columns are separated by tabs: save it with ',' separators)"
+    return " (its first line has no NAME.X/.Y/.Z columns, and it is not a Motive or Vicon export)"
+
+
 def _lab_frame(marker_csvs: list[Path], csv_options: dict) -> tuple[str | None, str | float | None]:
     """The up axis and unit of the targets given in the lab frame: the user's, else what the marker CSVs state
     (a Motive export: y up and its Length Units; Vicon: z up, millimetres) when they agree."""
@@ -184,6 +210,10 @@ def import_folder(src: str | Path, out: str | Path, task: str = "single", force:
     marker_csvs = sorted(p for p in src.glob("*.csv") if p.is_file() and p != targets_csv and _is_marker_csv(p))
     takes = sorted([p for p in src.iterdir() if p.suffix.lower() in MOTION_EXTENSIONS and p.is_file()] + marker_csvs)
     if not takes:
+        other = sorted(p for p in src.glob("*.csv") if p.is_file() and p != targets_csv)
+        if other:
+            raise FormatError(other[0], f"not recognised as a marker CSV{_csv_hint(other[0])} and {src} holds no "
+                                        f"other recordings ({', '.join(MOTION_EXTENSIONS)} files or marker CSVs)")
         raise DeixisError(f"{src} holds no recordings ({', '.join(MOTION_EXTENSIONS)} files or marker CSVs)")
     names = [p.stem for p in takes]
     dupes = sorted({n for n in names if names.count(n) > 1})

@@ -45,6 +45,7 @@ from deixis import transforms as tf
 from deixis.body import N_JOINTS, humanoid
 from deixis.errors import DeixisError, FormatError
 from deixis.fileio import atomic_path
+from deixis.limits import check_frames
 from deixis.motion import retarget as rt
 from deixis.motion.clip import MotionClip
 
@@ -285,6 +286,59 @@ def _normalised_channels(path: Path, text: str) -> _Layout | None:
     return _Layout("\n".join(header + lines[m:data_start] + body) + "\n", notes, translations)
 
 
+def _check_hierarchy(path: Path, text: str) -> None:
+    """Refuse, naming the line, what pybvh would read wrong or report in Python's words: unbalanced braces
+    (a missing ``}`` hangs the next joints elsewhere), a joint name given twice, an OFFSET that is not three
+    finite numbers, a CHANNELS count that is not a whole number or disagrees, a bad ``Frames:`` or ``Frame
+    Time:`` line."""
+    lines = text.splitlines()
+    depth, names, motion = 0, {}, None
+    for i, ln in enumerate(lines, start=1):
+        tok = ln.split()
+        if not tok:
+            continue
+        key = tok[0].upper()
+        if key == "MOTION":
+            motion = i
+            break
+        if key in ("ROOT", "JOINT"):
+            name = " ".join(tok[1:])
+            if name in names:
+                raise FormatError(path, f"line {i}: joint {name!r} appears twice (first on line {names[name]}); "
+                                        "joint names must be unique")
+            names[name] = i
+        elif key == "OFFSET":
+            try:
+                values = [float(v) for v in tok[1:]]
+            except ValueError:
+                values = []
+            if len(values) != 3 or not all(np.isfinite(values)):
+                raise FormatError(path, f"line {i}: OFFSET must be three finite numbers, got {' '.join(tok[1:])[:60]!r}")
+        elif key == "CHANNELS":
+            if len(tok) < 2 or not tok[1].isdigit() or int(tok[1]) != len(tok) - 2:
+                raise FormatError(path, f"line {i}: CHANNELS must give its count and then that many channel names")
+        depth += ln.count("{") - ln.count("}")
+        if depth < 0:
+            raise FormatError(path, f"line {i}: a '}}' closes no joint")
+    if motion is None:
+        return  # pybvh says what is missing
+    if depth != 0:
+        raise FormatError(path, f"line {motion}: the HIERARCHY ends with {depth} joint(s) not closed by '}}' (a "
+                                "truncated or hand-edited file?)")
+    for i, ln in enumerate(lines[motion:motion + 3], start=motion + 1):
+        label, _, value = ln.partition(":")
+        if label.strip().lower() == "frames" and not value.strip().isdigit():
+            raise FormatError(path, f"line {i}: Frames must be a whole number, got {value.strip()[:40]!r}")
+        if label.strip().lower() == "frame time":
+            try:
+                ok = float(value) > 0 and np.isfinite(float(value))
+            except ValueError:
+                ok = False
+            if not ok:
+                raise FormatError(path, f"line {i}: Frame Time must be a positive number of seconds, got "
+                                        f"{value.strip()[:40]!r}")
+
+
 def _parse(path: Path):
     """pybvh's Bvh for ``path`` and the layout changes made for it (or None), every problem a FormatError."""
     import tempfile
@@ -297,6 +351,7 @@ def _parse(path: Path):
     source = path
     try:
         text = path.read_text()
+        _check_hierarchy(path, text)
         layout = _normalised_channels(path, text)
         with warnings.catch_warnings(), tempfile.TemporaryDirectory() as tmp:
             warnings.simplefilter("ignore")
@@ -450,11 +505,11 @@ def _read_deixis(bvh, path: Path, metres_per_unit: float) -> MotionClip:
 
 
 # ----- the general path: retargeting ----------------------------------------------------------------
-def _resample_tracks(points: np.ndarray, rot: np.ndarray, fps_in: float, fps_out: float):
+def _resample_tracks(points: np.ndarray, rot: np.ndarray, fps_in: float, fps_out: float, what: str = "the BVH"):
     """Key-point tracks (T, K, 3) linearly and rotations (T, 3, 3) by slerp at a new rate."""
     n = points.shape[0]
     duration = (n - 1) / fps_in
-    t = np.arange(int(np.floor(duration * fps_out + 1e-9)) + 1) / fps_out
+    t = np.arange(check_frames(duration, fps_out, f"resampling {what}")) / fps_out
     x = t * fps_in
     i0 = np.minimum(np.floor(x).astype(int), n - 1)
     i1 = np.minimum(i0 + 1, n - 1)
@@ -492,7 +547,7 @@ def _retarget(bvh, path: Path, joint_map, fps, unit, up, progress, translations=
     if fps_out <= 0:
         raise DeixisError(f"fps must be positive, got {fps}")
     if fps is not None and abs(fps_out - fps_in) > 1e-9:
-        world, hips_rot = _resample_tracks(world, hips_rot, fps_in, fps_out)
+        world, hips_rot = _resample_tracks(world, hips_rot, fps_in, fps_out, str(path))
     targets = {k: world[:, i] for i, k in enumerate(found)}
     source_rest = {k: v * scale for k, v in rest_ours.items()}
     result = rt.retarget_key_points(targets, source_rest, hips_rot, progress=progress)
