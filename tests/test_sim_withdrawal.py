@@ -201,3 +201,15 @@ def test_the_browser_viewer_reads_the_withdrawal_out():
         assert "dm4 cannot retract: it was not trained to see a withdrawal" in viewer.readout_text()
     finally:
         viewer.session.close()
+
+
+def test_an_evaluation_env_withdraws_only_on_request():
+    from deixis.evaluation.protocol import policy_env, reset_at_rest
+
+    policy = ApexThenRest(np.array([1.5, -0.5, 0.7]))
+    policy.sim_config = {**policy.sim_config, "withdraw_fraction": 1.0}  # as a retracting policy trains
+    env = policy_env(policy, 4)
+    reset_at_rest(env, np.tile([2.0, -0.9, 1.45], (4, 1)), ["right"] * 4, np.full(4, 3.0))
+    assert np.isinf(env.withdraw_at).all()
+    reset_at_rest(env, np.tile([2.0, -0.9, 1.45], (4, 1)), ["right"] * 4, np.full(4, 3.0), withdraw=np.full(4, 1.0))
+    assert np.allclose(env.withdraw_at, 1.0)

@@ -270,10 +270,12 @@ def policy_rule(policy: Policy) -> str:
 
 
 def policy_env(policy: Policy, num_envs: int, nthread: int = 1):
-    """A reference-free ``PointingVecEnv`` with the physics and observations ``policy`` was trained with."""
+    """A reference-free ``PointingVecEnv`` with the physics and observations ``policy`` was trained with. Its
+    targets stand until they are withdrawn on request (``withdraw``): training's random withdrawals are not
+    drawn, so an evaluation measures pointing, and asks for a retraction only where it means to."""
     from deixis.sim import PointingVecEnv, SimConfig
 
-    config = SimConfig(**{**policy.sim_config, "nthread": nthread})
+    config = SimConfig(**{**policy.sim_config, "nthread": nthread, "withdraw_fraction": 0.0})
     return PointingVecEnv(num_envs=num_envs, clips=None, config=config, autoreset=False)
 
 
