@@ -17,7 +17,8 @@
   ``val_sphere``, 3 movements per elevation band (``deixis.pointing.ELEVATION_BANDS``) and side (front, back)
   each, disjoint, from a seeded stream of their own (``default_rng([seed, 29])``); ``train_sphere``: the other
   sphere movements; ``whole``: ``train`` and ``train_sphere`` as whole movements (raise, hold, retraction), the
-  references of a style prior that retracts.
+  references of a style prior that retracts; ``anywhere_sphere``: the same movements cut to the raising phase,
+  as ``anywhere`` cuts ``train``.
 """
 
 from __future__ import annotations
@@ -134,4 +135,6 @@ def _sphere_selections(ds: "Dataset", sphere: list[MovementRef], train: list[Mov
                                   "test_sphere nor val_sphere"),
         "whole": Selection("whole", sorted(train + rest), "full", "train and train_sphere, whole movements (raise, "
                            "hold, retraction): a style prior that retracts"),
+        "anywhere_sphere": Selection("anywhere_sphere", sorted(train + rest), "raise", "train and train_sphere, "
+                                     "raising phase: anywhere's references over the whole sphere"),
     }
