@@ -4,9 +4,21 @@ dataset), Tables III-IV (`deixis evaluate` of the bundled policies on the synthe
 
 The tables are made from the default dataset, the shipped copy (``default_dataset()``), as the commands make them:
 the generator's own output differs in its last bits between CPU types and MuJoCo versions, and a rollout
-amplifies them (regenerated on an AMD EPYC with MuJoCo 4.2, dm16's jerk moved 17%). On the CPU the README
-names (model and torch's kernel level) every digit must match; elsewhere (AVX2 and AVX-512 kernels round
-differently) every number must lie within 10% or 0.02 (one unit of the printed digits)."""
+amplifies them (regenerated on an AMD EPYC with MuJoCo 4.2, dm16's jerk moved 17%).
+
+Every digit must match, on every CPU. Why exact is right for each block:
+- Tables I-II: numpy over the shipped takes (filters, speeds, thresholds), no torch and no threads; the same
+  inputs give the same printed digits.
+- Tables III-IV and V: fixed episodes from the shipped split, MuJoCo stepped on one thread, the policy's
+  forward pass on one torch thread (``Policy.act``). The one CPU-dependent step is float32 rounding in the
+  policy's matrix products (AVX2 and AVX-512 kernels may differ in the last bit); measured, it does not reach
+  a printed digit: on an AMD EPYC with AVX-512 kernels all 780 numbers of these blocks, made on AVX2 kernels,
+  came out identical.
+- The table of bundled policies: its policy rows are read from the bundled summary files; the one simulated row
+  (standing still, action 0) uses no network at all. Identical on the same AVX-512 machine (106 numbers).
+Training itself is what does drift across CPU types (the README's "What reproduces exactly" section), and no
+block here retrains anything. A failure on a CPU other than the one a block names is therefore a finding to
+report (with the machine), not noise: this test does not widen the comparison for it."""
 
 import importlib.util
 import re
@@ -45,13 +57,12 @@ def this_machine() -> str:
 
 
 def assert_same_table(produced: str, machine: str, expected: str) -> None:
-    if machine == this_machine():
-        assert produced.strip() == expected.strip()
+    if produced.strip() == expected.strip():
         return
-    # Another CPU type: the same rows and words, every number close.
-    assert NUMBER.sub("#", produced).strip() == NUMBER.sub("#", expected).strip()
-    for got, want in zip(NUMBER.findall(produced), NUMBER.findall(expected)):
-        assert abs(float(got) - float(want)) <= max(0.02, 0.1 * abs(float(want))) + 1e-9, (got, want)
+    changed = [(got, want) for got, want in zip(NUMBER.findall(produced), NUMBER.findall(expected)) if got != want]
+    where = "" if machine == this_machine() else f" (the block was made on {machine}; this is {this_machine()})"
+    detail = f"first changed numbers (got, README): {changed[:8]}" if changed else "rows or words differ"
+    raise AssertionError(f"the table differs from the README's{where}; {detail}")
 
 
 @pytest.fixture(scope="module")
@@ -103,5 +114,6 @@ def test_the_check_catches_a_changed_digit():
     machine, expected = block_for("deixis evaluate")
     changed = expected.replace("0.56 ± 0.05", "0.57 ± 0.05", 1)
     assert changed != expected
-    with pytest.raises(AssertionError):
-        assert_same_table(changed, this_machine(), expected)
+    for machine in (this_machine(), "another CPU, torch kernels DEFAULT"):  # no CPU widens the comparison
+        with pytest.raises(AssertionError, match=r"\('0\.57', '0\.56'\)"):
+            assert_same_table(changed, machine, expected)
