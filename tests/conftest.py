@@ -37,3 +37,10 @@ def eye_rule_policy(tmp_path_factory):
     path = tmp_path_factory.mktemp("eye-rule") / "dm32-eye.pt"
     torch.save(state, path)
     return path
+
+
+def pytest_collection_modifyitems(config, items):
+    # The fast pins of the published numbers run first (tests marked ``pinned``): a changed formula then fails
+    # the suite within its first minute, not after the slow end-to-end tests.
+    items[:] = [i for i in items if i.get_closest_marker("pinned")] + [
+        i for i in items if not i.get_closest_marker("pinned")]

@@ -78,6 +78,7 @@ def block_for(prefix: str, referential: bool = False) -> tuple[str, str]:
     return blocks[found[0]]
 
 
+@pytest.mark.pinned  # fast (seconds): runs first, with tests/test_pinned_formulas.py
 def test_tables_iii_iv_are_what_deixis_evaluate_prints(tmp_path, shipped):
     names = bundled_policies()
     machine, expected = block_for(f"deixis evaluate {' '.join(names)}")
@@ -94,6 +95,7 @@ def test_table_v_is_what_deixis_evaluate_referential_prints(shipped):
     assert_same_table(tool.table_v(names), machine, expected)  # on the default dataset, as the tool makes it
 
 
+@pytest.mark.pinned  # fast (seconds): runs first, with tests/test_pinned_formulas.py
 def test_training_table_is_what_its_script_prints(tmp_path, capsys, shipped):
     script = load_script("benchmarks/training_table.py")
     assert script.main(["--out", str(tmp_path / "t.json")]) == 0
@@ -101,6 +103,7 @@ def test_training_table_is_what_its_script_prints(tmp_path, capsys, shipped):
     assert_same_table(capsys.readouterr().out, machine, expected)
 
 
+@pytest.mark.pinned  # fast (seconds): runs first, with tests/test_pinned_formulas.py
 def test_tables_i_ii_are_what_deixis_analyze_prints(shipped):
     from deixis.analysis import tables as tb
     from deixis.analysis.report import analyze_dataset

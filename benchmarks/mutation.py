@@ -1,0 +1,211 @@
+"""Mutation testing of the modules the published numbers rest on: mutmut changes one thing at a time in a
+module (an operator, a number, a default, a call) and runs the fast tests that cover that module; a mutant the
+tests still pass is a change to the formulas that nothing would catch.
+
+    .venv/bin/python benchmarks/mutation.py [--modules pointing observer ...] [--work DIR] [--children 1]
+
+Needs the ``mutation`` extra (mutmut 3). Each module runs in its own copy of the repository (under ``--work``,
+a temporary folder unless given; give one to resume an interrupted run or to ``mutmut browse`` it afterwards),
+under ``nice -n 15``, with only the tests ``MODULES`` maps it to, so a module takes minutes, not the suite's
+hour per mutant. mutmut 3 mutates code inside functions (defaults included), not module-level constants: those
+are pinned by ``tests/test_pinned_formulas.py``. Writes ``benchmarks/results/mutation.json`` (every surviving
+mutant with its file, line and change; the equivalent ones with the reason) and ``mutation.md`` (the table);
+a run of some modules keeps the others' earlier results. Not run in CI: it takes about an hour for all.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from deixis.fileio import write_text_atomic
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+#: Module -> the fast tests that cover it (mutmut runs, for each mutant, those of them that reach the function).
+MODULES = {
+    "pointing": ("src/deixis/pointing.py", ["tests/test_pinned_formulas.py", "tests/test_sim_rewards.py",
+                                            "tests/test_observer.py"]),
+    "observer": ("src/deixis/observer.py", ["tests/test_pinned_formulas.py", "tests/test_observer.py"]),
+    "transforms": ("src/deixis/transforms.py", ["tests/test_pinned_formulas.py", "tests/test_transforms.py",
+                                                "tests/test_sim_rewards.py", "tests/test_motion_clip.py"]),
+    "sim/rewards": ("src/deixis/sim/rewards.py", ["tests/test_pinned_formulas.py", "tests/test_sim_rewards.py",
+                                                  "tests/test_sim_precision.py"]),
+    "analysis/segment": ("src/deixis/analysis/segment.py", ["tests/test_pinned_formulas.py",
+                                                            "tests/test_analysis_segment.py"]),
+    "analysis/metrics": ("src/deixis/analysis/metrics.py", ["tests/test_pinned_formulas.py",
+                                                            "tests/test_analysis_report.py"]),
+    "rl/ppo": ("src/deixis/rl/ppo.py", ["tests/test_pinned_formulas.py", "tests/test_rl_ppo.py"]),
+    "rl/amp": ("src/deixis/rl/amp.py", ["tests/test_pinned_formulas.py", "tests/test_rl_amp.py"]),
+    "evaluation/protocol": ("src/deixis/evaluation/protocol.py", ["tests/test_pinned_formulas.py",
+                                                                  "tests/test_evaluation.py"]),
+    "evaluation/metrics": ("src/deixis/evaluation/metrics.py", ["tests/test_pinned_formulas.py",
+                                                                "tests/test_evaluation.py"]),
+}
+#: What the copies need besides src/ and tests/ (tests read the README, scripts and docs).
+COPY = ("src", "tests", "benchmarks", "tools", "docs", "README.md", "pyproject.toml", "LICENSE")
+#: Mutants that change no behaviour, with the reason: name -> (the mutated line as mutmut writes it, reason).
+#: The line guards the name: when the code changes and mutmut renumbers, a stale entry no longer matches and
+#: its mutant is reported as a survivor again.
+EQUIVALENT: dict[str, tuple[str, str]] = {}
+BAD = ("survived", "no tests", "suspicious", "segfault")  # statuses that count against a module
+
+
+def work_copy(work: Path, module: str, tests: list[str]) -> Path:
+    """A copy of the repository whose pyproject tells mutmut to mutate ``module`` and run ``tests``."""
+    if (work / "pyproject.toml").is_file():
+        return work  # resume an earlier run
+    work.mkdir(parents=True, exist_ok=True)
+    for name in COPY:
+        src = ROOT / name
+        if src.is_dir():
+            shutil.copytree(src, work / name, ignore=shutil.ignore_patterns("__pycache__", "results"))
+        elif src.is_file():
+            shutil.copy2(src, work / name)
+    config = {"source_paths": ["src"], "only_mutate": [module], "pytest_add_cli_args_test_selection": tests,
+              "pytest_add_cli_args": ["-q", "-p", "no:cacheprovider", "-x"],
+              "also_copy": [n for n in COPY if n not in ("src", "tests", "pyproject.toml")]}
+    toml = "\n[tool.mutmut]\n" + "".join(f"{k} = {json.dumps(v)}\n" for k, v in config.items())
+    with open(work / "pyproject.toml", "a") as f:
+        f.write(toml)
+    return work
+
+
+def function_lines(source: str) -> dict[str, int]:
+    """Line of each function's ``def``, under mutmut's names: ``f`` and ``ClassǁmethodS``."""
+    lines: dict[str, int] = {}
+    for node in ast.parse(source).body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            lines[node.name] = node.lineno
+        elif isinstance(node, ast.ClassDef):
+            for item in node.body:
+                if isinstance(item, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    lines[f"ǁ{node.name}ǁ{item.name}"] = item.lineno
+    return lines
+
+
+def locate(name: str, diff: str, def_lines: dict[str, int]) -> tuple[int | None, str, str]:
+    """(source line, original line, mutated line) of a mutant from mutmut's function-relative diff."""
+    func = re.sub(r"__mutmut_\d+$", "", name.rsplit(".", 1)[1])
+    func = func[2:] if func.startswith("x_") else func[1:]  # mutmut's "x_f" and "xǁClassǁmethod"
+    start = def_lines.get(func)
+    hunk, offset, at, before, after = None, 0, 0, "", ""
+    for line in diff.splitlines():
+        if line.startswith("@@"):
+            hunk = int(re.match(r"@@ -(\d+)", line).group(1))
+            offset = 0
+        elif hunk is None or line.startswith(("---", "+++")):
+            continue
+        elif line.startswith("-") and not before:
+            before = line[1:].strip()
+            at = hunk + offset
+        elif line.startswith("+") and not after:
+            after = line[1:].strip()
+        elif not line.startswith("+"):
+            offset += 1
+    source_line = start + at - 1 if start is not None and before else None
+    return source_line, before, after
+
+
+def run_module(key: str, work: Path, children: int, niceness: int) -> dict:
+    from mutmut.mutation.diff_apply import get_diff_for_mutant
+    from mutmut.stats import status_by_exit_code
+
+    module, tests = MODULES[key]
+    work = work_copy(work, module, tests)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the mutants' copy, not ours
+    env.update(MUJOCO_GL="egl", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    mutmut = str(Path(sys.executable).with_name("mutmut"))
+    print(f"{key}: mutmut in {work}", flush=True)
+    run = subprocess.run(["nice", "-n", str(niceness), mutmut, "run", "--max-children", str(children)], cwd=work,
+                         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    meta = work / "mutants" / (module + ".meta")
+    if run.returncode != 0 or not meta.is_file():
+        raise SystemExit(f"mutation: mutmut failed on {module} (exit {run.returncode}): {run.stderr[-2000:]}")
+    codes = json.loads(meta.read_text())["exit_code_by_key"]
+    def_lines = function_lines((ROOT / module).read_text())
+    counts: dict[str, int] = {}
+    survivors, equivalent, timeouts = [], [], []
+    here = os.getcwd()
+    os.chdir(work)  # mutmut reads its mutants relative to the folder it ran in
+    try:
+        diffs = {name: get_diff_for_mutant(name, path=Path(module)) for name, code in codes.items()
+                 if status_by_exit_code[code] in BAD + ("timeout",)}
+    finally:
+        os.chdir(here)
+    for name, code in codes.items():
+        status = status_by_exit_code[code]
+        if name in diffs:
+            diff = diffs[name]
+            line, before, after = locate(name, diff, def_lines)
+            row = {"mutant": name, "status": status, "at": f"{module}:{line}", "was": before, "now": after}
+            if status in BAD and name in EQUIVALENT and EQUIVALENT[name][0] == after:
+                row["reason"] = EQUIVALENT[name][1]
+                equivalent.append(row)
+                status = "equivalent"
+            else:
+                (timeouts if status == "timeout" else survivors).append(row)
+        counts[status] = counts.get(status, 0) + 1
+    total = len(codes)
+    behaviour = total - counts.get("equivalent", 0)
+    return {"module": module, "tests": tests, "mutants": total, "counts": counts,
+            "surviving": len(survivors), "surviving_fraction": round(len(survivors) / max(behaviour, 1), 4),
+            "survivors": survivors, "equivalent": equivalent, "timeouts": timeouts}
+
+
+def markdown(results: dict) -> str:
+    rows = ["| module | mutants | killed | equivalent | surviving (of behaviour-changing) |",
+            "| --- | ---: | ---: | ---: | ---: |"]
+    for key, r in results["modules"].items():
+        c = r["counts"]
+        rows.append(f"| `{r['module']}` | {r['mutants']} | {c.get('killed', 0) + c.get('timeout', 0)} | "
+                    f"{c.get('equivalent', 0)} | {r['surviving']} ({100 * r['surviving_fraction']:.1f}%) |")
+    lines = [f"# Mutation testing (`{results['command']}`)", "", *rows, ""]
+    for key, r in results["modules"].items():
+        for s in r["survivors"]:
+            lines.append(f"- survives: `{s['at']}` `{s['was']}` -> `{s['now']}` ({s['status']})")
+        for s in r["equivalent"]:
+            lines.append(f"- equivalent: `{s['at']}` `{s['was']}` -> `{s['now']}`: {s['reason']}")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--modules", nargs="+", choices=list(MODULES), default=list(MODULES))
+    parser.add_argument("--work", type=Path, help="folder for the mutated copies (kept; a temporary one if not given)")
+    parser.add_argument("--children", type=int, default=1, help="mutants tested at once (default 1)")
+    parser.add_argument("--nice", type=int, default=15, help="niceness of the mutation runs (default 15)")
+    parser.add_argument("--out", type=Path, default=RESULTS / "mutation.json")
+    args = parser.parse_args(argv)
+    try:
+        import mutmut  # noqa: F401
+    except ImportError:
+        print("mutation: mutmut is not installed; install the extra: pip install '.[mutation]'", file=sys.stderr)
+        return 2
+    base = args.work or Path(tempfile.mkdtemp(prefix="deixis-mutation-"))
+    old = json.loads(args.out.read_text())["modules"] if args.out.is_file() else {}
+    results = {"command": ".venv/bin/python benchmarks/mutation.py", "mutmut": __import__("mutmut").__version__,
+               "modules": dict(old)}
+    for key in args.modules:
+        results["modules"][key] = run_module(key, base / key.replace("/", "-"), args.children, args.nice)
+        r = results["modules"][key]
+        print(f"{key}: {r['mutants']} mutants, {r['surviving']} surviving ({100 * r['surviving_fraction']:.1f}%)",
+              flush=True)
+    results["modules"] = {k: results["modules"][k] for k in MODULES if k in results["modules"]}
+    write_text_atomic(args.out, json.dumps(results, indent=1) + "\n")
+    write_text_atomic(args.out.with_suffix(".md"), markdown(results))
+    if not args.work:
+        shutil.rmtree(base, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
