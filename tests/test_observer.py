@@ -5,7 +5,8 @@ import pytest
 
 from deixis.body import Pose, humanoid
 from deixis.context import make_scene
-from deixis.observer import OBSERVERS, arm_direction, choice, legibility, observe, raise_elevation
+from deixis.observer import (OBSERVERS, arm_direction, choice, legibility, object_angles, observe, raise_elevation,
+                             reading_ray)
 
 H = humanoid()
 SHOULDER = np.array([0.0, -0.18, 1.37])
@@ -135,3 +136,67 @@ def test_a_real_pose_from_forward_kinematics_points_where_its_arm_does():
     ahead = sh + 3.0 * (tip - sh) / np.linalg.norm(tip - sh)
     scene = make_scene(ahead, 10.0, k=4, seed=5, eye=sh)
     assert choice(observe(pose, "right", scene.objects, "arm", vertical_bias_deg=0.0))[0] == scene.target_index
+
+
+def test_bad_names_and_values_are_refused_with_what_to_choose():
+    pose = pose_with(SHOULDER, SHOULDER + [0.6, 0.0, 0.0])
+    objects = np.array([[2.0, 0.0, 1.4], [2.0, 1.0, 1.4]])
+    with pytest.raises(ValueError, match=r"unknown viewpoint 'above'; choose one of \('facing', 'beside', 'behind'\)"):
+        observe(pose, "right", objects, "bayes", view="above")
+    with pytest.raises(ValueError, match=r"unknown observer 'nobody'; choose one of \('arm', 'eye', 'bayes'\)"):
+        observe(pose, "right", objects, "nobody")
+    with pytest.raises(ValueError, match=r"eye_weight must lie in \[0, 1\], got 1.5"):
+        observe(pose, "right", objects, eye_weight=1.5)
+    for sd in (0.0, -1.0):
+        with pytest.raises(ValueError, match=f"sd_deg must be positive, got {sd}"):
+            observe(pose, "right", objects, sd_deg=sd)
+    # a spread under one degree is allowed (a careful observer: Cooney et al. 2018's 0.5 degrees)
+    np.testing.assert_allclose(observe(pose, "right", objects, sd_deg=0.5).sum(axis=1), 1.0)
+
+
+def test_the_default_observer_is_bayes_from_the_facing_viewpoint():
+    pose = pose_with(SHOULDER, SHOULDER + [0.6, 0.0, 0.0])
+    objects = np.array([[2.0, -0.18, 1.45], [2.0, -0.1, 1.37]])
+    np.testing.assert_array_equal(observe(pose, "right", objects), observe(pose, "right", objects, "bayes", "facing"))
+    assert 0.0 < observe(pose, "right", objects)[0, 0] < 1.0  # a posterior, not the arm's one-hot choice
+
+
+def test_elevation_stops_at_straight_up_and_down_and_a_vertical_ray_keeps_heading_x():
+    tilted = [[np.cos(np.radians(a)), 0.0, np.sin(np.radians(a))] for a in (-89.0, -70.0, 70.0, 89.0)]
+    np.testing.assert_allclose(raise_elevation(np.array(tilted), 0.0), tilted, atol=1e-12)
+    np.testing.assert_allclose(raise_elevation(np.array([0.0, 0.0, 2.0]), 3.0), [0.0, 0.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(raise_elevation(np.array([0.0, 0.0, -1.0]), -3.0), [0.0, 0.0, -1.0], atol=1e-12)
+    # a vertical ray has no heading of its own: lowering it tilts it toward +x
+    s, c = np.sin(np.radians(3.0)), np.cos(np.radians(3.0))
+    np.testing.assert_allclose(raise_elevation(np.array([0.0, 0.0, 1.0]), -3.0), [s, 0.0, c], atol=1e-12)
+
+
+def test_the_arm_bias_applies_behind_the_shoulder_only_when_the_arm_line_is_read():
+    """Behind the shoulder the arm cue carries no bias (``arm_bias`` False): with an explicit eye weight the
+    arm part is the plain shoulder -> fingertip line."""
+    pose = pose_with(np.zeros(3), [0.6, 0.0, 0.0], eye=[0.0, 0.0, 0.6])
+    _, behind = reading_ray(pose, "right", "bayes", "behind", eye_weight=0.0)
+    np.testing.assert_allclose(behind, [1.0, 0.0, 0.0], atol=1e-12)
+    _, beside = reading_ray(pose, "right", "bayes", "beside", eye_weight=0.0)
+    np.testing.assert_allclose(beside, raise_elevation(np.array([1.0, 0.0, 0.0]), 3.0), atol=1e-12)
+
+
+def test_posteriors_stay_finite_for_a_pose_that_points_away_from_everything():
+    """Each row is normalised on its own: a row far from every object (all near 180 degrees) beside a row on
+    target must not underflow to 0 / 0 under a sharp spread."""
+    poses = pose_with(np.zeros((2, 3)), np.array([[0.6, 0.0, 0.0], [-0.6, 0.0, 0.0]]))
+    objects = np.array([[3.0, 0.0, 0.0], [3.0, 0.3, 0.0]])
+    p = observe(poses, "right", objects, "bayes", view="beside", vertical_bias_deg=0.0, sd_deg=1.0)
+    assert np.all(np.isfinite(p)) and np.allclose(p.sum(axis=1), 1.0)
+    assert p[0, 0] > 0.99 and p[1, 1] > 0.5  # pointing away, the object a little off the line behind is nearer
+
+
+def test_an_object_straight_behind_the_ray_is_at_180_degrees_not_nan():
+    d = np.array([[1.0, 1.0, 1.0]]) / np.sqrt(3.0)  # rounding puts this cos just under -1
+    angles = object_angles(np.zeros((1, 3)), d, -d[None] * 2.0)
+    assert angles[0, 0] == pytest.approx(np.pi)
+
+
+def test_legibility_takes_the_intended_index_of_each_row():
+    p = np.array([[0.7, 0.3], [0.2, 0.8]])
+    np.testing.assert_array_equal(legibility(p, np.array([1.0, 0.0])), [0.3, 0.2])  # indices read as integers

@@ -37,8 +37,10 @@ def elevation_deg(d):
 
 def test_segmenter_thresholds_and_walk_rules():
     """Moves Tables I-II: the number of movements found (122 on the default dataset), their phase boundaries,
-    so Table II's rise, hold and return times, and Table I's peak speeds and apex angles. ``onset_fraction``:
-    movement onset and end at 5% of the peak speed, the usual motor-control convention."""
+    so Table II's rise, hold and return times, and Table I's peak speeds and apex angles. ``onset_fraction``
+    (movement onset and end at 5% of the peak speed, the README's stated method) is where the boundary walks
+    start: measured, 0.08 or 0.15 moves none of the default dataset's 122 movements, as each walk goes on to
+    the speed's foot, so only this pin catches it."""
     assert dataclasses.asdict(SegmentationConfig()) == {
         "cutoff_hz": 10.0, "plane": "3d", "min_peak": 0.15, "min_prominence": 0.10, "rest_radius": 0.05,
         "onset_fraction": 0.05, "split_fraction": 0.5, "min_correction": 0.018, "min_duration": 0.3,
@@ -175,17 +177,20 @@ def test_reward_scales_and_weights_are_deepmimics():
 
 def test_the_imitation_terms_are_gaussians_of_their_errors():
     """Moves r_I (clips) in the training table (its standing-still row is simulated now): each term is
-    exp(-scale * squared error), the pose term over joint rotation angles."""
-    ref = np.broadcast_to(np.eye(3), (1, 2, 3, 3)).copy()
+    exp(-scale * squared error), the pose term over the angles of the joints' relative rotations."""
+    base = tf.axis_angle_to_mat(np.array([0.3, -0.4, 0.5]), 0.9)  # neither pose is the identity
+    ref = np.stack([base, base.T])[None]
     sim = ref.copy()
-    sim[0, 1] = tf.axis_angle_to_mat(np.array([0.0, 0.0, 1.0]), 0.2)
+    sim[0, 1] = ref[0, 1] @ tf.axis_angle_to_mat(np.array([0.0, 0.0, 1.0]), 0.2)
+    assert rw.rotation_angle(ref, sim)[0, 1] == pytest.approx(0.2, abs=1e-12)
     assert rw.pose_reward(sim, ref, 2.0)[0] == pytest.approx(np.exp(-2.0 * 0.04), rel=1e-12)
-    assert rw.velocity_reward(np.array([[1.0, 2.0]]), np.zeros((1, 2)), 0.1)[0] == pytest.approx(np.exp(-0.5))
-    ee = np.zeros((1, 4, 3))
+    assert rw.velocity_reward(np.array([[2.0, 3.0]]), np.array([[1.0, 1.0]]), 0.1)[0] == pytest.approx(np.exp(-0.5))
+    ee = np.full((1, 4, 3), 0.5)
     ee_sim = ee.copy()
-    ee_sim[0, 2] = [0.0, 0.1, 0.0]
+    ee_sim[0, 2] += [0.0, 0.1, 0.0]
     assert rw.end_effector_reward(ee_sim, ee, 40.0)[0] == pytest.approx(np.exp(-0.4), rel=1e-12)
-    assert rw.com_reward(np.array([[0.1, 0.0, 0.2]]), np.zeros((1, 3)), 10.0)[0] == pytest.approx(np.exp(-0.5))
+    com = np.array([[0.1, 0.0, 0.9]])
+    assert rw.com_reward(com + [0.1, 0.0, 0.2], com, 10.0)[0] == pytest.approx(np.exp(-0.5))
     assert rw.combined_reward(np.array([0.5]), np.array([0.2]), 0.7, 0.3)[0] == pytest.approx(0.41)
     assert rw.precision_reward(np.radians(10.0), 10.0) == pytest.approx(np.exp(-0.5), rel=1e-12)
 

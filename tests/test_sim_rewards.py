@@ -57,3 +57,61 @@ def test_weighted_and_combined_rewards():
     terms = {"a": np.array([1.0]), "b": np.array([0.5])}
     assert rw.weighted_sum(terms, {"a": 0.65, "b": 0.1})[0] == pytest.approx(0.7)
     assert rw.combined_reward(np.array([1.0]), np.array([0.5]), 0.7, 0.3)[0] == pytest.approx(0.85)
+
+
+def _pointer(tips, eye=(0.0, 0.0, 0.6)):
+    """Poses (N) whose right and left hands both have shoulder at the origin and fingertip ``tips`` (N, 3)."""
+    from deixis.body import Pose, humanoid
+
+    h = humanoid()
+    tips = np.asarray(tips, float)
+    n = len(tips)
+    body = np.zeros((n, len(h.body_names), 3))
+    sites = np.zeros((n, len(h.site_names), 3))
+    sites[:, h.site("eye")] = eye
+    for hand in ("right", "left"):
+        sites[:, h.site(f"{hand}_fingertip")] = tips
+    return Pose(body, np.broadcast_to(np.eye(3), body.shape + (3,)), sites, np.broadcast_to(np.eye(3), sites.shape + (3,)))
+
+
+def test_legibility_is_the_bayes_observers_posterior_of_the_target_with_masked_distractors_left_out():
+    from deixis.body import HANDS
+    from deixis.observer import observe
+
+    pose = _pointer([[0.6, 0.0, 0.0], [0.5, 0.2, 0.1]])
+    hands = np.array([0, 1])
+    target = np.array([[3.0, 0.0, 0.3], [2.5, 1.0, 0.3]])
+    distractors = np.array([[[3.0, 0.3, 0.3], [3.0, -0.5, 0.0]], [[2.5, 1.3, 0.5], [2.0, 0.5, 0.0]]])
+    got = rw.legibility_reward(pose, hands, target, distractors)
+    for i in range(2):
+        objects = np.concatenate([target[i : i + 1], distractors[i]])
+        assert got[i] == pytest.approx(observe(pose[i : i + 1], HANDS[hands[i]], objects, "bayes")[0, 0], rel=1e-12)
+    # masking a distractor out is reading the scene without it; with none left the target is certain
+    mask = np.array([[True, False], [False, False]])
+    masked = rw.legibility_reward(pose, hands, target, distractors, mask=mask)
+    alone = observe(pose[:1], HANDS[0], np.concatenate([target[:1], distractors[0, :1]]), "bayes")[0, 0]
+    assert masked[0] == pytest.approx(alone, rel=1e-12) and masked[1] == 1.0
+    wider = rw.legibility_reward(pose, hands, target, distractors, sd_deg=6.0)
+    assert np.all(np.abs(wider - 1 / 3) < np.abs(got - 1 / 3))  # a vaguer observer is nearer uniform
+    assert rw.legibility_from_angles(np.zeros((0, 3))).shape == (0,)
+
+
+def test_legibility_from_angles_is_the_von_mises_softmax_over_the_target_column():
+    angles = np.radians([[1.0, 3.0, 8.0], [5.0, 2.0, 2.0]])
+    kappa = 1.0 / np.radians(3.0) ** 2
+    logits = kappa * np.cos(angles)
+    expected = np.exp(logits[:, 0]) / np.exp(logits).sum(axis=1)
+    np.testing.assert_allclose(rw.legibility_from_angles(angles), expected, rtol=1e-12)
+    mask = np.array([[True, False], [False, True]])
+    np.testing.assert_allclose(rw.legibility_from_angles(angles, mask), [
+        np.exp(logits[0, 0]) / np.exp(logits[0, :2]).sum(), np.exp(logits[1, 0]) / np.exp(logits[1, [0, 2]]).sum()],
+        rtol=1e-12)
+
+
+def test_reading_angles_honour_an_explicit_eye_weight():
+    pose = _pointer([[0.6, 0.0, 0.0]])
+    target = np.array([[[3.0, 0.0, 0.0]]])
+    facing_arm = rw.reading_angles(pose, np.array([0]), target, "facing", eye_weight=0.0)[0, 0]
+    assert np.degrees(facing_arm) == pytest.approx(3.0, abs=1e-9)  # the biased arm line alone
+    facing = rw.reading_angles(pose, np.array([0]), target, "facing")[0, 0]
+    assert np.degrees(facing) > 3.0  # the default half-and-half mix adds the eye line, 45 degrees down
