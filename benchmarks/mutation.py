@@ -31,31 +31,61 @@ from deixis.fileio import write_text_atomic
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 #: Module -> the fast tests that cover it (mutmut runs, for each mutant, those of them that reach the function).
+#: Tests that generate the synthetic dataset (the ``synthetic_dataset`` fixture, a minute per mutant) are left out:
+#: the README-table checks on the shipped copy cover the same code in seconds.
+PINNED = "tests/test_pinned_formulas.py"
+TABLES = "tests/test_readme_tables.py::"
+TABLES_I_II = TABLES + "test_tables_i_ii_are_what_deixis_analyze_prints"
+TABLES_III_IV = TABLES + "test_tables_iii_iv_are_what_deixis_evaluate_prints"
 MODULES = {
-    "pointing": ("src/deixis/pointing.py", ["tests/test_pinned_formulas.py", "tests/test_sim_rewards.py",
-                                            "tests/test_observer.py"]),
-    "observer": ("src/deixis/observer.py", ["tests/test_pinned_formulas.py", "tests/test_observer.py"]),
-    "transforms": ("src/deixis/transforms.py", ["tests/test_pinned_formulas.py", "tests/test_transforms.py",
-                                                "tests/test_sim_rewards.py", "tests/test_motion_clip.py"]),
-    "sim/rewards": ("src/deixis/sim/rewards.py", ["tests/test_pinned_formulas.py", "tests/test_sim_rewards.py",
-                                                  "tests/test_sim_precision.py"]),
-    "analysis/segment": ("src/deixis/analysis/segment.py", ["tests/test_pinned_formulas.py",
-                                                            "tests/test_analysis_segment.py"]),
-    "analysis/metrics": ("src/deixis/analysis/metrics.py", ["tests/test_pinned_formulas.py",
-                                                            "tests/test_analysis_report.py"]),
-    "rl/ppo": ("src/deixis/rl/ppo.py", ["tests/test_pinned_formulas.py", "tests/test_rl_ppo.py"]),
-    "rl/amp": ("src/deixis/rl/amp.py", ["tests/test_pinned_formulas.py", "tests/test_rl_amp.py"]),
-    "evaluation/protocol": ("src/deixis/evaluation/protocol.py", ["tests/test_pinned_formulas.py",
-                                                                  "tests/test_evaluation.py"]),
-    "evaluation/metrics": ("src/deixis/evaluation/metrics.py", ["tests/test_pinned_formulas.py",
-                                                                "tests/test_evaluation.py"]),
+    "pointing": ("src/deixis/pointing.py", [PINNED, "tests/test_sim_rewards.py", "tests/test_observer.py"]),
+    "observer": ("src/deixis/observer.py", [PINNED, "tests/test_observer.py", "tests/test_sim_rewards.py"]),
+    "transforms": ("src/deixis/transforms.py", [PINNED, "tests/test_transforms.py", "tests/test_sim_rewards.py"]),
+    "sim/rewards": ("src/deixis/sim/rewards.py", [PINNED, "tests/test_sim_rewards.py", "tests/test_sim_precision.py"]),
+    "analysis/segment": ("src/deixis/analysis/segment.py", [PINNED, "tests/test_analysis_segment.py", TABLES_I_II]),
+    "analysis/metrics": ("src/deixis/analysis/metrics.py", [PINNED, "tests/test_analysis_report.py", TABLES_I_II]),
+    "rl/ppo": ("src/deixis/rl/ppo.py", [PINNED, "tests/test_rl_ppo.py"]),
+    "rl/amp": ("src/deixis/rl/amp.py", [PINNED, "tests/test_rl_amp.py"]),
+    "evaluation/protocol": ("src/deixis/evaluation/protocol.py", [PINNED, "tests/test_evaluation_protocol.py",
+                                                                  TABLES_III_IV]),
+    "evaluation/metrics": ("src/deixis/evaluation/metrics.py", [
+        PINNED, "tests/test_evaluation.py::test_curve_metrics_match_hand_computed_derivatives",
+        "tests/test_evaluation.py::test_summarize_uses_sample_sd", TABLES_III_IV]),
 }
 #: What the copies need besides src/ and tests/ (tests read the README, scripts and docs).
 COPY = ("src", "tests", "benchmarks", "tools", "docs", "README.md", "pyproject.toml", "LICENSE")
 #: Mutants that change no behaviour, with the reason: name -> (the mutated line as mutmut writes it, reason).
 #: The line guards the name: when the code changes and mutmut renumbers, a stale entry no longer matches and
 #: its mutant is reported as a survivor again.
-EQUIVALENT: dict[str, tuple[str, str]] = {}
+_FLOAT_ANYWAY = "the next step divides by a float norm or subtracts a float array, so the result is float whatever the input's dtype"
+EQUIVALENT: dict[str, tuple[str, str]] = {
+    "deixis.observer.x_raise_elevation__mutmut_4": ("d = _unit(np.asarray(direction, None))", _FLOAT_ANYWAY),
+    "deixis.observer.x_raise_elevation__mutmut_6": ("d = _unit(np.asarray(direction, ))", _FLOAT_ANYWAY),
+    "deixis.observer.x_raise_elevation__mutmut_42": (
+        "heading = np.where(horizontal[..., None] >= 1e-9, d[..., :2] / np.maximum(horizontal[..., None], 1e-12), "
+        "[1.0, 0.0])", "differs only for a ray whose horizontal part is exactly 1e-9 long, vertical to 1e-9, "
+        "where either heading is as good"),
+    "deixis.observer.x_object_angles__mutmut_8": ("objects = np.asarray(objects, None)", _FLOAT_ANYWAY),
+    "deixis.observer.x_object_angles__mutmut_10": ("objects = np.asarray(objects, )", _FLOAT_ANYWAY),
+    "deixis.observer.x_object_angles__mutmut_37": (
+        'cos = np.clip(np.einsum("NKJ,NJ->NK", to_obj, direction), -1.0, 1.0)',
+        "einsum's labels are names: upper-case ones spell the same contraction"),
+    "deixis.observer.x_observe__mutmut_28": (
+        "angles = object_angles(origin.reshape(-2, 3), direction.reshape(-1, 3), objects)",
+        "NumPy takes any negative size as the one unknown dimension"),
+    "deixis.observer.x_observe__mutmut_35": (
+        "angles = object_angles(origin.reshape(-1, 3), direction.reshape(-2, 3), objects)",
+        "NumPy takes any negative size as the one unknown dimension"),
+    "deixis.sim.rewards.x_pose_reward__mutmut_14": (
+        "return np.exp(-scale * np.sum(rotation_angle(ref_rot, sim_rot) ** 2, axis=+1))",
+        "pose_reward takes (N, J, 3, 3): the angles are (N, J), whose axis 1 is its last"),
+    "deixis.sim.rewards.x_reading_angles__mutmut_3": ("hand_index = np.asarray(hand_index, None)",
+                                                      "hand indices are integers (the env's arrays): int either way"),
+    "deixis.sim.rewards.x_reading_angles__mutmut_5": ("hand_index = np.asarray(hand_index, )",
+                                                      "hand indices are integers (the env's arrays): int either way"),
+    "deixis.sim.rewards.x_reading_angles__mutmut_8": ("objects = np.asarray(objects, None)", _FLOAT_ANYWAY),
+    "deixis.sim.rewards.x_reading_angles__mutmut_10": ("objects = np.asarray(objects, )", _FLOAT_ANYWAY),
+}
 BAD = ("survived", "no tests", "suspicious", "segfault")  # statuses that count against a module
 
 
