@@ -31,12 +31,14 @@ from deixis.fileio import write_text_atomic
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 #: Module -> the fast tests that cover it (mutmut runs, for each mutant, those of them that reach the function).
-#: Tests that generate the synthetic dataset (the ``synthetic_dataset`` fixture, a minute per mutant) are left out:
-#: the README-table checks on the shipped copy cover the same code in seconds.
+#: Tests that generate the synthetic dataset (the ``synthetic_dataset`` fixture, a minute per mutant) or train (PPO on
+#: Pendulum, AMP's toy problem) are left out: the README-table checks on the shipped copy and one update step
+#: checked against the formulas cover the same code in seconds.
 PINNED = "tests/test_pinned_formulas.py"
 TABLES = "tests/test_readme_tables.py::"
 TABLES_I_II = TABLES + "test_tables_i_ii_are_what_deixis_analyze_prints"
 TABLES_III_IV = TABLES + "test_tables_iii_iv_are_what_deixis_evaluate_prints"
+RL_UPDATES = "tests/test_rl_update_formulas.py"  # one update step against the formulas (the training tests take minutes)
 MODULES = {
     "pointing": ("src/deixis/pointing.py", [PINNED, "tests/test_sim_rewards.py", "tests/test_observer.py"]),
     "observer": ("src/deixis/observer.py", [PINNED, "tests/test_observer.py", "tests/test_sim_rewards.py"]),
@@ -44,8 +46,10 @@ MODULES = {
     "sim/rewards": ("src/deixis/sim/rewards.py", [PINNED, "tests/test_sim_rewards.py", "tests/test_sim_precision.py"]),
     "analysis/segment": ("src/deixis/analysis/segment.py", [PINNED, "tests/test_analysis_segment.py", TABLES_I_II]),
     "analysis/metrics": ("src/deixis/analysis/metrics.py", [PINNED, "tests/test_analysis_report.py", TABLES_I_II]),
-    "rl/ppo": ("src/deixis/rl/ppo.py", [PINNED, "tests/test_rl_ppo.py"]),
-    "rl/amp": ("src/deixis/rl/amp.py", [PINNED, "tests/test_rl_amp.py"]),
+    "rl/ppo": ("src/deixis/rl/ppo.py", [PINNED, RL_UPDATES, "tests/test_rl_ppo.py::test_gae_bootstraps_truncation_but_not_termination",
+                                        "tests/test_rl_ppo.py::test_actor_starts_at_action_zero"]),
+    "rl/amp": ("src/deixis/rl/amp.py", [PINNED, RL_UPDATES, "tests/test_rl_amp.py::test_style_reward_formula",
+                                        "tests/test_rl_amp.py::test_replay_buffer_keeps_the_latest_samples"]),
     "evaluation/protocol": ("src/deixis/evaluation/protocol.py", [PINNED, "tests/test_evaluation_protocol.py",
                                                                   TABLES_III_IV]),
     "evaluation/metrics": ("src/deixis/evaluation/metrics.py", [
