@@ -38,7 +38,7 @@ PINNED = "tests/test_pinned_formulas.py"
 TABLES = "tests/test_readme_tables.py::"
 TABLES_I_II = TABLES + "test_tables_i_ii_are_what_deixis_analyze_prints"
 TABLES_III_IV = TABLES + "test_tables_iii_iv_are_what_deixis_evaluate_prints"
-RL_UPDATES = "tests/test_rl_update_formulas.py"  # one update step against the formulas (the training tests take minutes)
+RL_UPDATES = "tests/test_rl_update_formulas.py"  # one update against the formulas; the training tests take minutes
 MODULES = {
     "pointing": ("src/deixis/pointing.py", [PINNED, "tests/test_sim_rewards.py", "tests/test_observer.py"]),
     "observer": ("src/deixis/observer.py", [PINNED, "tests/test_observer.py", "tests/test_sim_rewards.py"]),
@@ -46,8 +46,8 @@ MODULES = {
     "sim/rewards": ("src/deixis/sim/rewards.py", [PINNED, "tests/test_sim_rewards.py", "tests/test_sim_precision.py"]),
     "analysis/segment": ("src/deixis/analysis/segment.py", [PINNED, "tests/test_analysis_segment.py", TABLES_I_II]),
     "analysis/metrics": ("src/deixis/analysis/metrics.py", [PINNED, "tests/test_analysis_report.py", TABLES_I_II]),
-    "rl/ppo": ("src/deixis/rl/ppo.py", [PINNED, RL_UPDATES, "tests/test_rl_ppo.py::test_gae_bootstraps_truncation_but_not_termination",
-                                        "tests/test_rl_ppo.py::test_actor_starts_at_action_zero"]),
+    "rl/ppo": ("src/deixis/rl/ppo.py", [PINNED, RL_UPDATES, "tests/test_rl_ppo.py::test_actor_starts_at_action_zero",
+                                        "tests/test_rl_ppo.py::test_gae_bootstraps_truncation_but_not_termination"]),
     "rl/amp": ("src/deixis/rl/amp.py", [PINNED, RL_UPDATES, "tests/test_rl_amp.py::test_style_reward_formula",
                                         "tests/test_rl_amp.py::test_replay_buffer_keeps_the_latest_samples"]),
     "evaluation/protocol": ("src/deixis/evaluation/protocol.py", [PINNED, "tests/test_evaluation_protocol.py",
@@ -61,7 +61,8 @@ COPY = ("src", "tests", "benchmarks", "tools", "docs", "README.md", "pyproject.t
 #: Mutants that change no behaviour, with the reason: name -> (the mutated line as mutmut writes it, reason).
 #: The line guards the name: when the code changes and mutmut renumbers, a stale entry no longer matches and
 #: its mutant is reported as a survivor again.
-_FLOAT_ANYWAY = "the next step divides by a float norm or subtracts a float array, so the result is float whatever the input's dtype"
+_FLOAT_ANYWAY = ("every result is taken through a float division, mean or float() after this, so it is the same "
+                 "float whatever the input's dtype")
 EQUIVALENT: dict[str, tuple[str, str]] = {
     "deixis.observer.x_raise_elevation__mutmut_4": ("d = _unit(np.asarray(direction, None))", _FLOAT_ANYWAY),
     "deixis.observer.x_raise_elevation__mutmut_6": ("d = _unit(np.asarray(direction, ))", _FLOAT_ANYWAY),
@@ -80,6 +81,12 @@ EQUIVALENT: dict[str, tuple[str, str]] = {
     "deixis.observer.x_observe__mutmut_35": (
         "angles = object_angles(origin.reshape(-1, 3), direction.reshape(-2, 3), objects)",
         "NumPy takes any negative size as the one unknown dimension"),
+    "deixis.evaluation.metrics.x_curve_metrics__mutmut_3": ("r = np.asarray(rewards, dtype=None)", _FLOAT_ANYWAY),
+    "deixis.evaluation.metrics.x_curve_metrics__mutmut_5": ("r = np.asarray(rewards, )", _FLOAT_ANYWAY),
+    "deixis.evaluation.metrics.x_summarize__mutmut_4": (
+        "values = np.array([ep[key] for ep in per_episode if key in ep], dtype=None)", _FLOAT_ANYWAY),
+    "deixis.evaluation.metrics.x_summarize__mutmut_6": (
+        "values = np.array([ep[key] for ep in per_episode if key in ep], )", _FLOAT_ANYWAY),
     "deixis.sim.rewards.x_pose_reward__mutmut_14": (
         "return np.exp(-scale * np.sum(rotation_angle(ref_rot, sim_rot) ** 2, axis=+1))",
         "pose_reward takes (N, J, 3, 3): the angles are (N, J), whose axis 1 is its last"),

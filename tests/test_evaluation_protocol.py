@@ -158,7 +158,8 @@ def test_robust_stats_and_the_per_quadrant_summary():
     assert not pr.spans_space(front)
     eps = front + at([-2.0, -1.0, 0.5])
     assert pr.spans_space(eps)
-    rows = [{"r_max": 0.5, "fell": 0.0, "imitation_error_m": 0.1}, {"r_max": 0.7, "fell": 1.0, "imitation_error_m": 0.3},
+    rows = [{"r_max": 0.5, "fell": 0.0, "imitation_error_m": 0.1},
+            {"r_max": 0.7, "fell": 1.0, "imitation_error_m": 0.3},
             {"r_max": 0.2, "fell": 0.0, "imitation_error_m": 0.2, "angle_deg": 40.0}]
     s = pr.space_summary(rows, eps)
     assert list(s["per_quadrant"]) == ["front_left_top", "back_right_bottom"]  # in QUADRANTS' order, only those seen

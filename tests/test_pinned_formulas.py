@@ -132,7 +132,8 @@ def test_the_pointing_rules_rays_and_their_names():
     pose = type(pose)(body, pose.body_rot, sites, pose.site_rot)
     np.testing.assert_array_equal(np.array(rule_points(pose, "left")), [[0.0, 0.2, 1.2], [0.3, 0.2, 1.2]])
     np.testing.assert_array_equal(np.array(rule_points(pose, "right", "forearm")), [[0.0, -0.2, 1.2], [0.3, -0.2, 1.2]])
-    np.testing.assert_array_equal(np.array(rule_points(pose, "left", "eye_fingertip")), [[0.0, 0.0, 1.5], [0.5, 0.2, 1.5]])
+    np.testing.assert_array_equal(np.array(rule_points(pose, "left", "eye_fingertip")),
+                                  [[0.0, 0.0, 1.5], [0.5, 0.2, 1.5]])
     target = np.array([1.3, 1.2, 1.2])  # 45 degrees to the left of the left forearm, seen from the wrist
     assert pose_pointing_angle(pose, "left", target) == pytest.approx(np.pi / 4, abs=1e-12)
     assert pose_pointing_angle(pose, "left", target, "eye_fingertip") == pytest.approx(
@@ -211,6 +212,14 @@ def test_curve_metrics_are_mean_absolute_finite_differences():
     assert m["r_mean"] == pytest.approx(np.mean(t**3), rel=1e-12)
     s = em.summarize([{"r_max": 1.0}, {"r_max": 2.0}, {"r_max": 6.0}])
     assert s["r_max"] == {"mean": 3.0, "sd": pytest.approx(np.sqrt(7.0)), "n": 3}  # sample sd (ddof 1)
+    # a metric only some episodes have is summarised over those; one value has sd 0; none, no entry
+    s = em.summarize([{"r_min": 0.5, "jerk_r": 2.0}, {"r_min": 0.7}])
+    assert "r_max" not in s and s["jerk_r"] == {"mean": 2.0, "sd": 0.0, "n": 1}
+    assert s["r_min"] == {"mean": pytest.approx(0.6), "sd": pytest.approx(np.sqrt(0.02)), "n": 2}
+    assert em.curve_metrics(np.array([0.0, 1.0, 0.0, 1.0]), 1.0)["jerk_r"] == 4.0  # 4 samples: the fewest
+    with pytest.raises(ValueError, match=r"a reward curve needs at least 4 samples to take a third derivative, "
+                                         r"got shape \(3,\)"):
+        em.curve_metrics(np.zeros(3), 0.1)
 
 
 # ----- learning: what any retraining learns --------------------------------------------------------------------

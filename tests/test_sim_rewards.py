@@ -71,7 +71,8 @@ def _pointer(tips, eye=(0.0, 0.0, 0.6)):
     sites[:, h.site("eye")] = eye
     for hand in ("right", "left"):
         sites[:, h.site(f"{hand}_fingertip")] = tips
-    return Pose(body, np.broadcast_to(np.eye(3), body.shape + (3,)), sites, np.broadcast_to(np.eye(3), sites.shape + (3,)))
+    rot = np.broadcast_to(np.eye(3), body.shape + (3,))
+    return Pose(body, rot, sites, np.broadcast_to(np.eye(3), sites.shape + (3,)))
 
 
 def test_legibility_is_the_bayes_observers_posterior_of_the_target_with_masked_distractors_left_out():
