@@ -58,45 +58,10 @@ MODULES = {
 }
 #: What the copies need besides src/ and tests/ (tests read the README, scripts and docs).
 COPY = ("src", "tests", "benchmarks", "tools", "docs", "README.md", "pyproject.toml", "LICENSE")
-#: Mutants that change no behaviour, with the reason: name -> (the mutated line as mutmut writes it, reason).
-#: The line guards the name: when the code changes and mutmut renumbers, a stale entry no longer matches and
-#: its mutant is reported as a survivor again.
-_FLOAT_ANYWAY = ("every result is taken through a float division, mean or float() after this, so it is the same "
-                 "float whatever the input's dtype")
-EQUIVALENT: dict[str, tuple[str, str]] = {
-    "deixis.observer.x_raise_elevation__mutmut_4": ("d = _unit(np.asarray(direction, None))", _FLOAT_ANYWAY),
-    "deixis.observer.x_raise_elevation__mutmut_6": ("d = _unit(np.asarray(direction, ))", _FLOAT_ANYWAY),
-    "deixis.observer.x_raise_elevation__mutmut_42": (
-        "heading = np.where(horizontal[..., None] >= 1e-9, d[..., :2] / np.maximum(horizontal[..., None], 1e-12), "
-        "[1.0, 0.0])", "differs only for a ray whose horizontal part is exactly 1e-9 long, vertical to 1e-9, "
-        "where either heading is as good"),
-    "deixis.observer.x_object_angles__mutmut_8": ("objects = np.asarray(objects, None)", _FLOAT_ANYWAY),
-    "deixis.observer.x_object_angles__mutmut_10": ("objects = np.asarray(objects, )", _FLOAT_ANYWAY),
-    "deixis.observer.x_object_angles__mutmut_37": (
-        'cos = np.clip(np.einsum("NKJ,NJ->NK", to_obj, direction), -1.0, 1.0)',
-        "einsum's labels are names: upper-case ones spell the same contraction"),
-    "deixis.observer.x_observe__mutmut_28": (
-        "angles = object_angles(origin.reshape(-2, 3), direction.reshape(-1, 3), objects)",
-        "NumPy takes any negative size as the one unknown dimension"),
-    "deixis.observer.x_observe__mutmut_35": (
-        "angles = object_angles(origin.reshape(-1, 3), direction.reshape(-2, 3), objects)",
-        "NumPy takes any negative size as the one unknown dimension"),
-    "deixis.evaluation.metrics.x_curve_metrics__mutmut_3": ("r = np.asarray(rewards, dtype=None)", _FLOAT_ANYWAY),
-    "deixis.evaluation.metrics.x_curve_metrics__mutmut_5": ("r = np.asarray(rewards, )", _FLOAT_ANYWAY),
-    "deixis.evaluation.metrics.x_summarize__mutmut_4": (
-        "values = np.array([ep[key] for ep in per_episode if key in ep], dtype=None)", _FLOAT_ANYWAY),
-    "deixis.evaluation.metrics.x_summarize__mutmut_6": (
-        "values = np.array([ep[key] for ep in per_episode if key in ep], )", _FLOAT_ANYWAY),
-    "deixis.sim.rewards.x_pose_reward__mutmut_14": (
-        "return np.exp(-scale * np.sum(rotation_angle(ref_rot, sim_rot) ** 2, axis=+1))",
-        "pose_reward takes (N, J, 3, 3): the angles are (N, J), whose axis 1 is its last"),
-    "deixis.sim.rewards.x_reading_angles__mutmut_3": ("hand_index = np.asarray(hand_index, None)",
-                                                      "hand indices are integers (the env's arrays): int either way"),
-    "deixis.sim.rewards.x_reading_angles__mutmut_5": ("hand_index = np.asarray(hand_index, )",
-                                                      "hand indices are integers (the env's arrays): int either way"),
-    "deixis.sim.rewards.x_reading_angles__mutmut_8": ("objects = np.asarray(objects, None)", _FLOAT_ANYWAY),
-    "deixis.sim.rewards.x_reading_angles__mutmut_10": ("objects = np.asarray(objects, )", _FLOAT_ANYWAY),
-}
+#: Mutants that change no behaviour, each with its reason: name -> {"mutated_line", "reason"}. The line guards the
+#: name: when the code changes and mutmut renumbers, a stale entry no longer matches and its mutant is reported
+#: as a survivor again.
+EQUIVALENT = json.loads((ROOT / "benchmarks" / "mutation_equivalent.json").read_text())
 BAD = ("survived", "no tests", "suspicious", "segfault")  # statuses that count against a module
 
 
@@ -188,8 +153,8 @@ def run_module(key: str, work: Path, children: int, niceness: int) -> dict:
             diff = diffs[name]
             line, before, after = locate(name, diff, def_lines)
             row = {"mutant": name, "status": status, "at": f"{module}:{line}", "was": before, "now": after}
-            if status in BAD and name in EQUIVALENT and EQUIVALENT[name][0] == after:
-                row["reason"] = EQUIVALENT[name][1]
+            if status in BAD and EQUIVALENT.get(name, {}).get("mutated_line") == after:
+                row["reason"] = EQUIVALENT[name]["reason"]
                 equivalent.append(row)
                 status = "equivalent"
             else:

@@ -55,7 +55,7 @@ def test_rotation_vectors_round_trip_and_stay_in_zero_to_pi():
     axis = tf.normalize(np.array([1.0, -2.0, 0.5]))
     for angle in (1e-12, 0.4, 2.0, np.pi - 1e-9):
         rv = tf.quat_to_axis_angle(tf.quat_from_axis_angle(axis, angle))
-        np.testing.assert_allclose(rv, axis * angle, atol=1e-12)
+        np.testing.assert_allclose(rv, axis * angle, rtol=1e-9, atol=0)
     # a rotation of 3*pi/2 about +axis is pi/2 about -axis
     np.testing.assert_allclose(tf.quat_to_axis_angle(tf.quat_from_axis_angle(axis, 1.5 * np.pi)), -axis * np.pi / 2,
                                atol=1e-12)
@@ -86,7 +86,8 @@ def test_slerp_runs_along_the_shorter_arc_at_constant_speed():
 
 def test_heading_is_the_yaw_of_the_forward_axis_with_pitch_and_roll_ignored():
     yaw = 0.8
-    q = tf.quat_mul(tf.quat_from_axis_angle(Z, yaw), tf.quat_from_axis_angle(Y, -0.4))  # yawed, then pitched
+    q = tf.quat_mul(tf.quat_mul(tf.quat_from_axis_angle(Z, yaw), tf.quat_from_axis_angle(Y, -0.4)),
+                    tf.quat_from_axis_angle(X, 0.6))  # yawed, pitched and rolled
     assert tf.heading_angle(q) == pytest.approx(yaw, abs=1e-12)
     forward = tf.quat_rotate(q, X)
     in_heading = tf.quat_rotate(tf.heading_quat_inv(q), forward)
@@ -148,3 +149,57 @@ def test_rotation_fit_recovers_a_rotation_never_a_reflection_and_honours_weights
     w = np.ones(6)
     w[0] = 0.0
     np.testing.assert_allclose(tf.rotation_fit(a, b, w), r, atol=1e-12)
+
+
+def test_integer_inputs_give_float_results():
+    np.testing.assert_array_equal(tf.quat_mul([1, 0, 0, 0], [0, 1, 0, 0]), [0.0, 1.0, 0.0, 0.0])
+    assert tf.quat_mul([1, 0, 0, 0], [0, 1, 0, 0]).dtype == np.float64
+    assert tf.quat_mul(np.array([1, 0, 0, 0]), [0.5, 0.5, 0.5, 0.5]).dtype == np.float64
+    assert tf.quat_rotate([0, 0, 0, 1], [1, 0, 0]).dtype == np.float64
+    assert tf.quat_rotate([0.0, 0.0, 0.0, 1.0], [1, 0, 0]).dtype == np.float64
+
+
+def test_batches_are_converted_one_by_one():
+    """Every function on a batch gives what it gives on each member alone (the axes of the reductions)."""
+    qs = random_quats(7)
+    mats = tf.quat_to_mat(qs)
+    np.testing.assert_allclose(tf.mat_to_quat(mats), np.stack([tf.mat_to_quat(m) for m in mats]), atol=1e-12)
+    np.testing.assert_allclose(tf.mat_to_quat(mats), qs, atol=1e-12)
+    q1 = random_quats(7)
+    t = np.linspace(0.0, 1.0, 7)
+    np.testing.assert_allclose(tf.slerp(qs, q1, t), np.stack([tf.slerp(a, b, c) for a, b, c in zip(qs, q1, t)]),
+                               atol=1e-12)
+    np.testing.assert_allclose(tf.heading_mat_inv(mats), np.stack([tf.heading_mat_inv(m) for m in mats]), atol=1e-12)
+    a = RNG.normal(size=(7, 5, 3))
+    b = np.einsum("kij,knj->kni", mats, a)
+    np.testing.assert_allclose(tf.rotation_fit(a, b), mats, atol=1e-10)
+
+
+def test_half_turns_with_zero_components_turn_back_into_their_quaternion():
+    axes = tf.normalize(np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [1, 0, 1], [0, 1, 1], [1, -1, 0],
+                                  [0, 1, -1], [1, 0, -1], [0.3, 1, 0], [1, 0.2, 0], [0, 0.4, 1], [1, 0, 0.3]], float))
+    q = np.concatenate([np.zeros((len(axes), 1)), axes], axis=1)  # w = 0: a half turn about each axis
+    got = tf.mat_to_quat(tf.quat_to_mat(q))
+    assert np.minimum(np.abs(got - q).max(-1), np.abs(got + q).max(-1)).max() < 1e-12
+
+
+def test_rounding_past_one_does_not_give_nan():
+    q = tf.normalize(np.array([-0.8466057152828365, -0.07966788016829934, -0.4536694052326027, -0.2666380739426069]))
+    assert np.sum(q * q) > 1.0  # this unit quaternion's dot with itself rounds above 1
+    np.testing.assert_allclose(tf.slerp(q, q, 0.3), q, atol=1e-12)
+    angles = np.array([-0.31630015636915454, -np.pi / 2, -0.5442589828573099])
+    assert tf.quat_to_mat(tf.quat_from_euler_xyz(angles))[0, 2] < -1.0  # rounds below -1
+    principal, _ = tf.euler_xyz_from_quat(tf.quat_from_euler_xyz(angles))
+    assert np.all(np.isfinite(principal)) and principal[1] == pytest.approx(-np.pi / 2)
+
+
+def test_two_frames_give_their_one_interval_and_euler_edge_cases():
+    q = tf.quat_from_axis_angle(Z, np.array([0.0, 0.02]))
+    np.testing.assert_allclose(tf.quat_angular_velocity(q, 0.01), [[0, 0, 2.0], [0, 0, 2.0]], atol=1e-9)
+    # x at 90 degrees (cos a cos b = 0 but not locked): the principal triple comes back
+    angles = np.array([np.pi / 2, 0.3, 0.2])
+    principal, twin = tf.euler_xyz_from_quat(tf.quat_from_euler_xyz(angles))
+    np.testing.assert_allclose(principal, angles, atol=1e-12)
+    # the twin is wrapped to (-pi, pi]: x = 0 has twin x = pi, not -pi
+    _, twin = tf.euler_xyz_from_quat(tf.quat_from_euler_xyz(np.array([0.0, 0.2, 0.0])))
+    np.testing.assert_allclose(twin, [np.pi, np.pi - 0.2, np.pi], atol=1e-12)
