@@ -1,0 +1,88 @@
+"""The segmenter's exact output on the hand-built takes of ``test_analysis_segment.py``: every boundary frame and
+each hand's peak displacement and speeds. Those tests check that the boundaries lie within 0.1 s of the truth;
+this one pins the frames themselves (the segmenter's rules as they stand, recorded at 120 Hz), so that any change
+to a threshold, a walk rule or a frame, including one too small to move Tables I-II's printed digits, fails here
+in seconds. Update the numbers only with a change to the method that docs/design.md records."""
+
+import numpy as np
+import pytest
+
+from analysis_fixtures import FPS, marker_take, pointing_take
+from deixis.analysis.segment import segment_clip, segment_markers
+from deixis.motion.clip import Movement as M
+
+pytestmark = pytest.mark.pinned
+
+
+def takes():
+    clean = pointing_take(9.0, [M("right", 1.0, 1.7, 2.7, 3.5), M("left", 4.0, 4.8, 5.5, 6.3),
+                                M("right", 6.6, 7.2, 7.5, 8.2)])
+    noisy = pointing_take(8.0, [M("right", 1.0, 1.6, 2.4, 3.1), M("left", 4.0, 4.9, 5.4, 6.2)], noise_m=0.005)
+    noisy.root_pos[:, 0] += 0.01 * np.sin(2 * np.pi * 0.3 * noisy.times)  # the whole body sways 1 cm
+    turn = pointing_take(3.5, [M("right", 0.5, 1.2, 2.0, 2.7)], chest_turn=-1.05)
+    cut = pointing_take(9.0, [M("right", 0.5, 1.2, 2.0, 2.7), M("right", 3.5, 4.2, 5.0, 5.7),
+                              M("left", 6.5, 7.2, 8.0, 8.7)]).slice(1.5, 7.8)
+    return {
+        "clean clip": segment_clip(clean),
+        "clean markers": segment_markers(marker_take(clean)),
+        "clean markers, no thorax": segment_markers(marker_take(clean, thorax=False)),
+        "noisy sway": segment_clip(noisy),
+        "noisy sway markers": segment_markers(marker_take(noisy)),
+        "hover": segment_clip(pointing_take(6.0, [M("right", 0.5, 1.3, 2.0, 2.7), M("left", 3.0, 3.8, 4.6, 5.3)],
+                                            noise_m=0.002, hover=0.2)),
+        "trunk turn clip": segment_clip(turn),
+        "trunk turn markers": segment_markers(marker_take(turn)),
+        "cut by the edges": segment_clip(cut),
+        "edges": segment_clip(pointing_take(4.2, [M("right", 0.0, 0.7, 1.2, 1.9), M("left", 2.3, 3.0, 3.5, 4.2)])),
+        "back to back": segment_clip(pointing_take(4.5, [M("left", 0.5, 1.1, 1.6, 2.2), M("left", 2.2, 2.8, 3.3, 3.9)],
+                                                   noise_m=0.002)),
+    }
+
+
+CLEAN = [("right", 120, 204, 324, 419, False, False), ("left", 481, 576, 660, 755, False, False),
+         ("right", 792, 865, 900, 984, False, False)]
+#: (hand, start, rise_end, hold_end, end frames, start censored, end censored) per movement.
+FRAMES = {
+    "clean clip": CLEAN, "clean markers": CLEAN, "clean markers, no thorax": CLEAN,
+    "noisy sway": [("right", 124, 193, 288, 367, False, False), ("left", 486, 583, 653, 738, False, False)],
+    "noisy sway markers": [("right", 124, 193, 288, 367, False, False), ("left", 486, 582, 653, 738, False, False)],
+    "hover": [("right", 61, 157, 241, 321, False, False), ("left", 361, 456, 549, 632, False, False)],
+    "trunk turn clip": [("right", 60, 144, 240, 324, False, False)],
+    "trunk turn markers": [("right", 60, 144, 240, 324, False, False)],
+    "cut by the edges": [("right", 0, 0, 60, 144, True, False), ("right", 240, 324, 420, 504, False, False),
+                         ("left", 600, 684, 756, 756, False, True)],
+    "edges": [("right", 0, 84, 144, 228, False, False), ("left", 276, 360, 420, 504, False, False)],
+    "back to back": [("left", 62, 130, 192, 262, False, False), ("left", 266, 334, 397, 465, False, False)],
+}
+CLEAN_SIGNALS = {"right": (0.656371, 2.208378, 2.208378), "left": (0.656278, 1.657525, 1.657525)}
+EDGE_SIGNALS = {"right": (0.656312, 1.89381, 1.89381), "left": (0.656312, 1.89381, 1.89381)}
+#: Per hand: peak displacement (m, body frame), peak speed in the outer frame and in the body frame (m/s).
+SIGNALS = {
+    "clean clip": CLEAN_SIGNALS, "clean markers": CLEAN_SIGNALS, "clean markers, no thorax": CLEAN_SIGNALS,
+    "noisy sway": {"right": (0.659953, 2.271834, 2.271834), "left": (0.660453, 1.677352, 1.677352)},
+    "noisy sway markers": {"right": (0.659953, 2.260931, 2.271834), "left": (0.660453, 1.678579, 1.677352)},
+    "hover": {"right": (0.656988, 1.991933, 1.991933), "left": (0.658252, 2.003995, 2.003995)},
+    "trunk turn clip": {"right": (0.656312, 1.739488, 1.89381), "left": (0.0, 0.740458, 0.0)},
+    "trunk turn markers": {"right": (0.656312, 1.739488, 1.89381), "left": (0.0, 0.740458, 0.0)},
+    "cut by the edges": EDGE_SIGNALS, "edges": EDGE_SIGNALS,
+    "back to back": {"right": (0.002507, 0.069469, 0.069469), "left": (0.65717, 2.239463, 2.239463)},
+}
+
+
+@pytest.fixture(scope="module")
+def segmentations():
+    return takes()
+
+
+@pytest.mark.parametrize("name", list(FRAMES))
+def test_the_boundary_frames_are_the_segmenters_as_recorded(segmentations, name):
+    got = [(m.hand, round(m.start * FPS), round(m.rise_end * FPS), round(m.hold_end * FPS), round(m.end * FPS),
+            m.start_censored, m.end_censored) for m in segmentations[name].movements]
+    assert got == FRAMES[name]
+
+
+@pytest.mark.parametrize("name", list(SIGNALS))
+def test_the_hand_signals_peak_as_recorded(segmentations, name):
+    got = {hand: (float(np.nanmax(s.displacement)), float(np.nanmax(s.speed)), float(np.nanmax(s.body_speed)))
+           for hand, s in segmentations[name].signals.items()}
+    assert got == {hand: pytest.approx(v, abs=2e-6) for hand, v in SIGNALS[name].items()}
