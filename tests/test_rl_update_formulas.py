@@ -1,6 +1,9 @@
 """One PPO update and one AMP discriminator step against their formulas, written out here independently (the
 clipped surrogate in its two-case form, Gaussian log-densities by hand): what any retraining learns rests on
-them. Seconds, where the learning tests (Pendulum, AMP's toy problem) take minutes."""
+them. Seconds, where the learning tests (Pendulum, AMP's toy problem) take minutes.
+
+The step is checked with plain SGD in place of Adam: Adam's first step is about lr * sign(gradient) whatever the
+loss's scale, so it would not see a changed weight between the terms; SGD's step is the gradient itself."""
 
 import copy
 import math
@@ -15,6 +18,10 @@ from deixis.rl.ppo import PPO, PPOConfig, Rollout, compute_gae, final_observatio
 T, N, OBS, ACT = 4, 3, 3, 2
 
 
+def sgd(params, lr):
+    return torch.optim.SGD(params, lr=lr)
+
+
 def gaussian_logp(a, mean, log_std):
     return (-0.5 * ((a - mean) / log_std.exp()) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
 
@@ -24,8 +31,9 @@ def make_ppo(**changes):
     config = PPOConfig(**{**dict(actor_hidden=[8], critic_hidden=[8], init_std=0.5, learn_std=True,
                                  learning_rate=1e-2, gamma=0.9, gae_lambda=0.8, clip_ratio=0.2, epochs=1,
                                  minibatch_size=T * N, value_coef=0.5, entropy_coef=0.01, action_bound_coef=10.0,
-                                 max_grad_norm=0.5, reward_scale=2.0), **changes})
+                                 max_grad_norm=1e6, reward_scale=2.0), **changes})
     ppo = PPO(OBS, ACT, config)
+    ppo.optimizer = sgd([*ppo.actor.parameters(), *ppo.critic.parameters()], config.learning_rate)
     with torch.no_grad():  # mean actions away from 0, one of them past the bound of 1
         ppo.actor.mean_net[-1].bias.copy_(torch.tensor([1.4, -0.3]))
         ppo.actor.mean_net[-1].weight.normal_(0.0, 0.3)
@@ -69,8 +77,10 @@ def expected_ppo_step(ppo, rollout):
     params = [*ref.actor.parameters(), *ref.critic.parameters()]
     ref.optimizer.zero_grad()
     loss.backward()
-    torch.nn.utils.clip_grad_norm_(params, c.max_grad_norm)
-    ref.optimizer.step()
+    norm = torch.sqrt(sum((p.grad**2).sum() for p in params))
+    with torch.no_grad():
+        for p in params:  # SGD, the gradient scaled down to max_grad_norm where it is longer
+            p -= c.learning_rate * p.grad * min(1.0, c.max_grad_norm / (float(norm) + 1e-6))
     losses = {"policy_loss": policy_loss.item(), "value_loss": value_loss.item(), "bound_loss": bound_loss.item(),
               "entropy": entropy.item(), "approx_kl": ((ratio - 1) - log_ratio).mean().item(),
               "clip_fraction": ((ratio - 1).abs() > eps).float().mean().item(), "learning_rate": c.learning_rate}
@@ -93,6 +103,7 @@ def test_one_ppo_update_is_the_clipped_surrogate_value_bound_and_entropy_step():
 
 def test_ppo_update_runs_every_epoch_and_minibatch_and_stops_the_normaliser_when_full():
     ppo = make_ppo(epochs=3, minibatch_size=5, normalizer_max_samples=12)
+    ppo.optimizer = torch.optim.Adam([*ppo.actor.parameters(), *ppo.critic.parameters()], lr=1e-2)
     rollout = make_rollout(ppo)
     before = ppo.optimizer.state_dict()
     ppo.update(rollout)
@@ -100,6 +111,15 @@ def test_ppo_update_runs_every_epoch_and_minibatch_and_stops_the_normaliser_when
     assert before["state"] == {}
     ppo.update(rollout)
     assert ppo.obs_normalizer.count == 12  # frozen once it has normalizer_max_samples
+
+
+def test_the_gradient_is_clipped_to_max_grad_norm():
+    ppo = make_ppo(max_grad_norm=0.01)
+    before = [p.detach().clone() for p in [*ppo.actor.parameters(), *ppo.critic.parameters()]]
+    ppo.update(make_rollout(ppo))
+    after = [*ppo.actor.parameters(), *ppo.critic.parameters()]
+    moved = torch.sqrt(sum(((a - b) ** 2).sum() for a, b in zip(after, before)))
+    assert float(moved) == pytest.approx(1e-2 * 0.01, rel=1e-3)  # lr x the clipped norm
 
 
 def test_the_learning_rate_adapts_to_the_kl_within_its_bounds():
@@ -152,9 +172,9 @@ def test_final_observations_take_the_ended_episodes_last_observation():
 
 
 def test_ppo_state_round_trips():
-    ppo = make_ppo()
+    ppo = PPO(OBS, ACT, PPOConfig(actor_hidden=[8], critic_hidden=[8], minibatch_size=6))
     ppo.update(make_rollout(ppo))
-    other = make_ppo()
+    other = PPO(OBS, ACT, PPOConfig(actor_hidden=[8], critic_hidden=[8], minibatch_size=6))
     other.load_state_dict(copy.deepcopy(ppo.state_dict()))
     raw = np.ones((2, OBS))
     for a, b in zip(ppo.act(raw, deterministic=True), other.act(raw, deterministic=True)):
@@ -173,11 +193,13 @@ def make_amp(**changes):
     torch.manual_seed(0)
     config = AMPConfig(**{**dict(hidden=[8], batch_size=6, steps_per_iteration=1, replay_size=10, replay_fraction=0.5,
                                  learning_rate=1e-2, gradient_penalty=10.0, logit_weight_decay=0.01), **changes})
-    return AMP(2, config)
+    amp = AMP(2, config)
+    amp.optimizer = sgd(amp.discriminator.parameters(), config.learning_rate)
+    return amp
 
 
-def test_one_discriminator_step_is_the_lsgan_loss_with_gradient_penalty_and_logit_decay():
-    amp = make_amp()
+def check_one_discriminator_step(amp):
+    """Compare ``amp.update`` (SGD, one step) with the formulas; returns the expected statistics."""
     policy = np.random.default_rng(5).normal(size=(8, 2)).astype(np.float32)
     ref_model = copy.deepcopy(amp)
     # replay the update's draws: the normaliser's reference batch, then one step's reference and policy batches
@@ -195,25 +217,72 @@ def test_one_discriminator_step_is_the_lsgan_loss_with_gradient_penalty_and_logi
     loss = lsgan + 0.5 * 10.0 * penalty + 0.01 * decay
     ref_model.optimizer.zero_grad()
     loss.backward()
-    ref_model.optimizer.step()
-    accuracy = 0.5 * ((d_ref > 0).float().mean() + (d_pol < 0).float().mean()).item()
-
+    with torch.no_grad():
+        for p in ref_model.discriminator.parameters():
+            p -= 1e-2 * p.grad
+    expected = {"disc_loss": lsgan.item(), "disc_grad_penalty": penalty.item(), "disc_reference": d_ref.mean().item(),
+                "disc_policy": d_pol.mean().item(),
+                "disc_accuracy": 0.5 * ((d_ref > 0).float().mean() + (d_pol < 0).float().mean()).item()}
     got = amp.update(policy, Reference(), np.random.default_rng(9))
-    assert got == pytest.approx({"disc_loss": lsgan.item(), "disc_grad_penalty": penalty.item(),
-                                 "disc_reference": d_ref.mean().item(), "disc_policy": d_pol.mean().item(),
-                                 "disc_accuracy": accuracy}, rel=1e-5, abs=1e-7)
-    assert penalty.item() > 0
+    assert got == pytest.approx(expected, rel=1e-5, abs=1e-7)
     for p, q in zip(amp.discriminator.parameters(), ref_model.discriminator.parameters()):
         torch.testing.assert_close(p, q, rtol=1e-5, atol=1e-6)
     assert amp.replay.count == 8 and amp.normalizer.count == 16
+    return expected
+
+
+def test_one_discriminator_step_is_the_lsgan_loss_with_gradient_penalty_and_logit_decay():
+    amp = make_amp()
+    assert check_one_discriminator_step(amp)["disc_grad_penalty"] > 0
     # the style reward is the formula on the (normalised) features
     feats = Reference().sample(4, np.random.default_rng(2))
     d = amp.logits(torch.as_tensor(amp.normalizer.normalize(feats))).detach()
+    assert d.shape == (4,)
     np.testing.assert_allclose(amp.style_reward(feats), torch.clamp(1 - 0.25 * (d - 1) ** 2, min=0).numpy(), rtol=1e-6)
+
+
+def test_the_accuracy_counts_reference_above_zero_and_policy_below():
+    """A linear discriminator that already separates the two: its accuracy is far from a coin's 0.5."""
+    amp = make_amp(hidden=[])
+    with torch.no_grad():
+        amp.discriminator[-1].weight.copy_(torch.tensor([[1.0, -1.0]]))
+        amp.discriminator[-1].bias.zero_()
+    expected = check_one_discriminator_step(amp)
+    assert expected["disc_accuracy"] > 0.6
+
+
+def test_the_discriminator_is_built_from_its_config():
+    amp = AMP(3, AMPConfig(hidden=[4], activation="tanh", learning_rate=3e-3, obs_clip=2.0))
+    assert isinstance(amp.discriminator[1], torch.nn.Tanh) and amp.discriminator[-1].out_features == 1
+    assert isinstance(AMP(3, AMPConfig(hidden=[4])).discriminator[1], torch.nn.ReLU)  # the default: relu
+    assert amp.optimizer.param_groups[0]["lr"] == 3e-3 and amp.normalizer.clip == 2.0
+
+
+def test_noisy_updates_draw_their_noise_from_the_given_generator():
+    amp = make_amp(input_noise=0.1)
+    policy = np.random.default_rng(5).normal(size=(8, 2)).astype(np.float32)
+    stats = amp.update(policy, Reference(), np.random.default_rng(3))
+    again = make_amp(input_noise=0.1)
+    assert again.update(policy, Reference(), np.random.default_rng(3)) == stats  # the generator's draws only
+    x = np.zeros((3, 2), np.float32)
+    np.testing.assert_allclose(amp._noisy(x, np.random.default_rng(0)),
+                               np.random.default_rng(0).standard_normal((3, 2)) * 0.1, rtol=1e-6)
+
+
+def test_the_replay_buffer_is_a_ring_in_order():
+    from deixis.rl.amp import ReplayBuffer
+
+    buf = ReplayBuffer(5, 1)
+    buf.add(np.array([[0.0], [1.0], [2.0]]))
+    assert (buf.next, buf.count) == (3, 3)
+    buf.add(np.array([[3.0], [4.0], [5.0], [6.0]]))
+    np.testing.assert_array_equal(buf.data[:, 0], [5, 6, 2, 3, 4])
+    assert (buf.next, buf.count) == (2, 5)
 
 
 def test_amp_takes_its_steps_and_freezes_its_normaliser_when_full():
     amp = make_amp(steps_per_iteration=3, normalizer_max_samples=16)
+    amp.optimizer = torch.optim.Adam(amp.discriminator.parameters(), lr=1e-2)
     policy = np.random.default_rng(5).normal(size=(8, 2)).astype(np.float32)
     amp.update(policy, Reference(), np.random.default_rng(1))
     assert amp.optimizer.state_dict()["state"][0]["step"] == 3
@@ -235,10 +304,10 @@ def test_instance_noise_is_in_each_features_physical_unit():
 
 
 def test_amp_state_round_trips():
-    amp = make_amp()
+    amp = AMP(2, AMPConfig(hidden=[8], batch_size=6, steps_per_iteration=1, replay_size=10))
     policy = np.random.default_rng(5).normal(size=(8, 2)).astype(np.float32)
     amp.update(policy, Reference(), np.random.default_rng(1))
-    other = make_amp()
+    other = AMP(2, AMPConfig(hidden=[8], batch_size=6, steps_per_iteration=1, replay_size=10))
     other.load_state_dict(copy.deepcopy(amp.state_dict()))
     feats = Reference().sample(3, np.random.default_rng(0))
     np.testing.assert_array_equal(other.style_reward(feats), amp.style_reward(feats))
