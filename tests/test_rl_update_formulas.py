@@ -13,7 +13,7 @@ import pytest
 import torch
 
 from deixis.rl.amp import AMP, AMPConfig
-from deixis.rl.ppo import PPO, PPOConfig, Rollout, compute_gae, final_observations
+from deixis.rl.ppo import PPO, PPOConfig, Rollout, collect_rollout, compute_gae, final_observations
 
 T, N, OBS, ACT = 4, 3, 3, 2
 
@@ -313,3 +313,48 @@ def test_amp_state_round_trips():
     np.testing.assert_array_equal(other.style_reward(feats), amp.style_reward(feats))
     np.testing.assert_array_equal(other.replay.data, amp.replay.data)
     assert (other.replay.next, other.replay.count) == (amp.replay.next, amp.replay.count)
+
+
+class CountingEnv:
+    """Two envs whose observation is the step count; env 0 is truncated after 2 steps, env 1 terminates after 3."""
+
+    def __init__(self):
+        self.t = np.zeros(2)
+
+    def step(self, actions):
+        self.t += 1
+        truncated = np.array([self.t[0] >= 2, False])
+        terminated = np.array([False, self.t[1] >= 3])
+        final = self.t[:, None].copy()
+        reward = self.t.copy()
+        self.t[truncated | terminated] = 0  # same-step autoreset
+        return self.t[:, None].copy(), reward, terminated, truncated, {"final_obs": final, "seen": actions.shape}
+
+
+def test_a_rollout_bootstraps_from_where_each_episode_ended():
+    torch.manual_seed(0)
+    ppo = PPO(1, ACT, PPOConfig(actor_hidden=[4], critic_hidden=[4]))
+    seen = []
+    rollout, last = collect_rollout(CountingEnv(), ppo, np.zeros((2, 1)), 4,
+                                    on_step=lambda info, r, term, trunc: seen.append((r.tolist(), term.tolist(),
+                                                                                      trunc.tolist())))
+    v = lambda x: ppo.value(np.array(x, float)[:, None])  # noqa: E731
+    assert rollout.obs.shape == (4, 2, 1) and rollout.actions.shape == (4, 2, ACT) and rollout.num_samples == 8
+    np.testing.assert_array_equal(rollout.raw_obs[:, :, 0], [[0, 0], [1, 1], [0, 2], [1, 0]])
+    np.testing.assert_array_equal(rollout.rewards.numpy(), [[1, 1], [2, 2], [1, 3], [2, 1]])
+    np.testing.assert_array_equal(rollout.dones.numpy(), [[False, False], [True, False], [False, True], [True, False]])
+    expected = torch.stack([v([1, 1]), v([2, 2]), v([1, 0]), v([2, 1])])  # V(s') of the observation stepped into...
+    expected[1, 0] = v([2, 0])[0]  # ... V(final obs) where env 0 was truncated ...
+    expected[2, 1] = 0.0  # ... nothing after env 1 terminated
+    torch.testing.assert_close(rollout.next_values, expected)
+    torch.testing.assert_close(rollout.values, torch.stack([v([0, 0]), v([1, 1]), v([0, 2]), v([1, 0])]))
+    _, logp, _, _ = ppo.act(np.zeros((2, 1)))
+    assert rollout.logp.shape == (4, 2) and logp.shape == (2,)
+    np.testing.assert_array_equal(last, [[0], [1]])
+    assert seen[1] == ([2.0, 2.0], [False, False], [True, False]) and len(seen) == 4
+
+
+def test_configs_are_recorded_as_plain_dicts():
+    assert PPOConfig(gamma=0.9).to_dict() == {**PPOConfig().to_dict(), "gamma": 0.9}
+    assert PPOConfig().to_dict()["actor_hidden"] == [512, 256]
+    assert AMPConfig(input_noise=0.2).to_dict()["input_noise"] == 0.2
