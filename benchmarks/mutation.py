@@ -3,6 +3,7 @@ module (an operator, a number, a default, a call) and runs the fast tests that c
 tests still pass is a change to the formulas that nothing would catch.
 
     .venv/bin/python benchmarks/mutation.py [--modules pointing observer ...] [--work DIR] [--children 1]
+    .venv/bin/python benchmarks/mutation.py --work DIR --report-only   # rewrite the report from finished runs
 
 Needs the ``mutation`` extra (mutmut 3). Each module runs in its own copy of the repository (under ``--work``,
 a temporary folder unless given; give one to resume an interrupted run or to ``mutmut browse`` it afterwards),
@@ -123,7 +124,7 @@ def locate(name: str, diff: str, def_lines: dict[str, int]) -> tuple[int | None,
     return source_line, before, after
 
 
-def run_module(key: str, work: Path, children: int, niceness: int) -> dict:
+def run_module(key: str, work: Path, children: int, niceness: int, report_only: bool = False) -> dict:
     from mutmut.mutation.diff_apply import get_diff_for_mutant
     from mutmut.stats import status_by_exit_code
 
@@ -132,12 +133,15 @@ def run_module(key: str, work: Path, children: int, niceness: int) -> dict:
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the mutants' copy, not ours
     env.update(MUJOCO_GL="egl", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     mutmut = str(Path(sys.executable).with_name("mutmut"))
-    print(f"{key}: mutmut in {work}", flush=True)
-    run = subprocess.run(["nice", "-n", str(niceness), mutmut, "run", "--max-children", str(children)], cwd=work,
-                         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     meta = work / "mutants" / (module + ".meta")
-    if run.returncode != 0 or not meta.is_file():
-        raise SystemExit(f"mutation: mutmut failed on {module} (exit {run.returncode}): {run.stderr[-2000:]}")
+    if not report_only:
+        print(f"{key}: mutmut in {work}", flush=True)
+        run = subprocess.run(["nice", "-n", str(niceness), mutmut, "run", "--max-children", str(children)],
+                             cwd=work, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        if run.returncode != 0 or not meta.is_file():
+            raise SystemExit(f"mutation: mutmut failed on {module} (exit {run.returncode}): {run.stderr[-2000:]}")
+    elif not meta.is_file():
+        raise SystemExit(f"mutation: no finished run of {module} in {work}; run without --report-only first")
     codes = json.loads(meta.read_text())["exit_code_by_key"]
     def_lines = function_lines((ROOT / module).read_text())
     counts: dict[str, int] = {}
@@ -192,18 +196,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--children", type=int, default=1, help="mutants tested at once (default 1)")
     parser.add_argument("--nice", type=int, default=15, help="niceness of the mutation runs (default 15)")
     parser.add_argument("--out", type=Path, default=RESULTS / "mutation.json")
+    parser.add_argument("--report-only", action="store_true",
+                        help="only rewrite the report from the finished runs in --work (after editing the equivalents)")
     args = parser.parse_args(argv)
     try:
         import mutmut  # noqa: F401
     except ImportError:
         print("mutation: mutmut is not installed; install the extra: pip install '.[mutation]'", file=sys.stderr)
         return 2
+    if args.report_only and not args.work:
+        print("mutation: --report-only needs --work, the folder of the finished runs", file=sys.stderr)
+        return 2
     base = args.work or Path(tempfile.mkdtemp(prefix="deixis-mutation-"))
     old = json.loads(args.out.read_text())["modules"] if args.out.is_file() else {}
     results = {"command": ".venv/bin/python benchmarks/mutation.py", "mutmut": __import__("mutmut").__version__,
                "modules": dict(old)}
     for key in args.modules:
-        results["modules"][key] = run_module(key, base / key.replace("/", "-"), args.children, args.nice)
+        results["modules"][key] = run_module(key, base / key.replace("/", "-"), args.children, args.nice,
+                                             args.report_only)
         r = results["modules"][key]
         print(f"{key}: {r['mutants']} mutants, {r['surviving']} surviving ({100 * r['surviving_fraction']:.1f}%)",
               flush=True)
