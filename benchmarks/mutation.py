@@ -7,8 +7,8 @@ tests still pass is a change to the formulas that nothing would catch.
 
 Needs the ``mutation`` extra (mutmut 3). Each module runs in its own copy of the repository (under ``--work``,
 a temporary folder unless given; give one to resume an interrupted run or to ``mutmut browse`` it afterwards),
-under ``nice -n 15``, with only the tests ``MODULES`` maps it to, so a module takes minutes, not the suite's
-hour per mutant. mutmut 3 mutates code inside functions (defaults included), not module-level constants: those
+under ``nice -n 15``, with only the fast tests ``MODULES`` maps it to, so a mutant costs seconds, not the whole
+suite's minutes. mutmut 3 mutates code inside functions (defaults included), not module-level constants: those
 are pinned by ``tests/test_pinned_formulas.py``. Writes ``benchmarks/results/mutation.json`` (every surviving
 mutant with its file, line and change; the equivalent ones with the reason) and ``mutation.md`` (the table);
 a run of some modules keeps the others' earlier results. Not run in CI: it takes about an hour for all.
@@ -60,7 +60,7 @@ MODULES = {
         "tests/test_evaluation.py::test_summarize_uses_sample_sd", TABLES_III_IV]),
 }
 #: What the copies need besides src/ and tests/ (tests read the README, scripts and docs).
-COPY = ("src", "tests", "benchmarks", "tools", "docs", "README.md", "pyproject.toml", "LICENSE")
+COPY = ("src/", "tests/", "benchmarks/", "tools/", "docs/", "README.md", "pyproject.toml", "LICENSE")
 #: Mutants that change no behaviour, each with its reason: name -> {"mutated_line", "reason"}. The line guards the
 #: name: when the code changes and mutmut renumbers, a stale entry no longer matches and its mutant is reported
 #: as a survivor again.
@@ -74,14 +74,14 @@ def work_copy(work: Path, module: str, tests: list[str]) -> Path:
         return work  # resume an earlier run
     work.mkdir(parents=True, exist_ok=True)
     for name in COPY:
-        src = ROOT / name
+        src, dest = ROOT / name, work / name.rstrip("/")
         if src.is_dir():
-            shutil.copytree(src, work / name, ignore=shutil.ignore_patterns("__pycache__", "results"))
+            shutil.copytree(src, dest, ignore=shutil.ignore_patterns("__pycache__", "results"))
         elif src.is_file():
-            shutil.copy2(src, work / name)
+            shutil.copy2(src, dest)
     config = {"source_paths": ["src"], "only_mutate": [module], "pytest_add_cli_args_test_selection": tests,
               "pytest_add_cli_args": ["-q", "-p", "no:cacheprovider", "-x"],
-              "also_copy": [n for n in COPY if n not in ("src", "tests", "pyproject.toml")]}
+              "also_copy": [n.rstrip("/") for n in COPY if n not in ("src/", "tests/", "pyproject.toml")]}
     toml = "\n[tool.mutmut]\n" + "".join(f"{k} = {json.dumps(v)}\n" for k, v in config.items())
     with open(work / "pyproject.toml", "a") as f:
         f.write(toml)

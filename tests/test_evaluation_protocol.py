@@ -123,8 +123,8 @@ def test_onsets_apexes_and_the_aligned_distance():
     assert pr.movement_onset(wrist) == 4  # first step more than 3 cm from the start
     assert pr.movement_onset(wrist, travel=0.01) == 3
     assert pr.movement_onset(np.zeros((5, 3))) == 5  # never moves
-    tip = np.array([[0.0, 0, 0], [0.2, 0, 0], [0.5, 0, 0], [0.4, 0, 0]])
-    assert pr.apex_index(tip) == 2
+    tip = np.array([[-1.0, 0, 0], [0.0, 0, 0], [-0.5, 0.8, 0], [-1.0, 0.9, 0]])
+    assert pr.apex_index(tip) == 1  # farthest from where it started (not from the origin, nor from frame 1)
     ref = np.zeros((4, 1, 3))
     ref[:, 0, 0] = [0.0, 0.0, 1.0, 2.0]  # moves from step 2
     sim = np.zeros((3, 1, 3))
@@ -154,6 +154,7 @@ def test_robust_stats_and_the_per_quadrant_summary():
     assert pr.robust_stats([1.0, 2.0, 3.0, 10.0]) == pytest.approx(
         {"mean": 4.0, "sd": np.std([1, 2, 3, 10], ddof=1), "median": 2.5, "p90": 7.9, "n": 4})
     assert pr.robust_stats([2.0]) == {"mean": 2.0, "sd": 0.0, "median": 2.0, "p90": 2.0, "n": 1}
+    assert pr.robust_stats([1.0, 3.0])["sd"] == pytest.approx(np.sqrt(2.0))
     front = at([2.0, 1.0, 2.0], [2.0, 1.0, 1.8])
     assert not pr.spans_space(front)
     eps = front + at([-2.0, -1.0, 0.5])
