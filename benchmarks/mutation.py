@@ -168,7 +168,7 @@ def run_module(key: str, work: Path, children: int, niceness: int, report_only: 
         counts[status] = counts.get(status, 0) + 1
     total = len(codes)
     behaviour = total - counts.get("equivalent", 0)
-    return {"module": module, "tests": tests, "mutants": total, "counts": counts,
+    return {"module": module, "test_files": tests, "mutants": total, "counts": counts,
             "surviving": len(survivors), "surviving_fraction": round(len(survivors) / max(behaviour, 1), 4),
             "survivors": survivors, "equivalent": equivalent, "timeouts": timeouts}
 
