@@ -20,6 +20,7 @@ import argparse
 import ast
 import json
 import os
+import random
 import re
 import shutil
 import subprocess
@@ -88,6 +89,11 @@ def work_copy(work: Path, module: str, tests: list[str]) -> Path:
     return work
 
 
+def module_name(path: str) -> str:
+    """``src/deixis/sim/rewards.py`` -> ``deixis.sim.rewards`` (the prefix of mutmut's mutant names)."""
+    return path.removeprefix("src/").removesuffix(".py").replace("/", ".")
+
+
 def function_lines(source: str) -> dict[str, int]:
     """Line of each function's ``def``, under mutmut's names: ``f`` and ``ClassǁmethodS``."""
     lines: dict[str, int] = {}
@@ -124,7 +130,17 @@ def locate(name: str, diff: str, def_lines: dict[str, int]) -> tuple[int | None,
     return source_line, before, after
 
 
-def run_module(key: str, work: Path, children: int, niceness: int, report_only: bool = False) -> dict:
+def mutmut_run(work: Path, env: dict, children: int, niceness: int, names: list[str] | None = None) -> None:
+    """``mutmut run`` in ``work`` (all mutants, or ``names``: exact names or fnmatch patterns)."""
+    mutmut = str(Path(sys.executable).with_name("mutmut"))
+    run = subprocess.run(["nice", "-n", str(niceness), mutmut, "run", "--max-children", str(children), *(names or [])],
+                         cwd=work, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if run.returncode != 0:
+        raise SystemExit(f"mutation: mutmut failed in {work} (exit {run.returncode}): {run.stderr[-2000:]}")
+
+
+def run_module(key: str, work: Path, children: int, niceness: int, report_only: bool = False,
+               sample: int | None = None) -> dict:
     from mutmut.mutation.diff_apply import get_diff_for_mutant
     from mutmut.stats import status_by_exit_code
 
@@ -132,19 +148,26 @@ def run_module(key: str, work: Path, children: int, niceness: int, report_only: 
     work = work_copy(work, module, tests)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the mutants' copy, not ours
     env.update(MUJOCO_GL="egl", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    mutmut = str(Path(sys.executable).with_name("mutmut"))
     meta = work / "mutants" / (module + ".meta")
     if not report_only:
         print(f"{key}: mutmut in {work}", flush=True)
-        run = subprocess.run(["nice", "-n", str(niceness), mutmut, "run", "--max-children", str(children)],
-                             cwd=work, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        if run.returncode != 0 or not meta.is_file():
-            raise SystemExit(f"mutation: mutmut failed on {module} (exit {run.returncode}): {run.stderr[-2000:]}")
-    elif not meta.is_file():
+        if sample:
+            # A seeded sample: first each function's mutant 1 (which makes mutmut list every mutant), then the rest
+            # of the sample drawn from that list.
+            if not meta.is_file():
+                mutmut_run(work, env, children, niceness, [module_name(module) + ".*__mutmut_1"])
+            names = sorted(json.loads(meta.read_text())["exit_code_by_key"])
+            picked = [names[i] for i in sorted(random.Random(0).sample(range(len(names)), min(sample, len(names))))]
+            mutmut_run(work, env, children, niceness, picked)
+        else:
+            mutmut_run(work, env, children, niceness)
+    if not meta.is_file():
         raise SystemExit(f"mutation: no finished run of {module} in {work}; run without --report-only first")
     codes = json.loads(meta.read_text())["exit_code_by_key"]
+    in_module = len(codes)
     def_lines = function_lines((ROOT / module).read_text())
     counts: dict[str, int] = {}
+    codes = {name: code for name, code in codes.items() if code is not None}  # a sampled run leaves some unchecked
     survivors, equivalent, timeouts = [], [], []
     here = os.getcwd()
     os.chdir(work)  # mutmut reads its mutants relative to the folder it ran in
@@ -168,17 +191,19 @@ def run_module(key: str, work: Path, children: int, niceness: int, report_only: 
         counts[status] = counts.get(status, 0) + 1
     total = len(codes)
     behaviour = total - counts.get("equivalent", 0)
-    return {"module": module, "test_files": tests, "mutants": total, "counts": counts,
+    return {"module": module, "test_files": tests, "mutants": total, "mutants_in_module": in_module,
+            "sampled": total < in_module, "counts": counts,
             "surviving": len(survivors), "surviving_fraction": round(len(survivors) / max(behaviour, 1), 4),
             "survivors": survivors, "equivalent": equivalent, "timeouts": timeouts}
 
 
 def markdown(results: dict) -> str:
-    rows = ["| module | mutants | killed | equivalent | surviving (of behaviour-changing) |",
+    rows = ["| module | mutants tested | killed | equivalent | surviving (of behaviour-changing) |",
             "| --- | ---: | ---: | ---: | ---: |"]
     for key, r in results["modules"].items():
         c = r["counts"]
-        rows.append(f"| `{r['module']}` | {r['mutants']} | {c.get('killed', 0) + c.get('timeout', 0)} | "
+        tested = f"{r['mutants']} of {r['mutants_in_module']} (sample)" if r.get("sampled") else r["mutants"]
+        rows.append(f"| `{r['module']}` | {tested} | {c.get('killed', 0) + c.get('timeout', 0)} | "
                     f"{c.get('equivalent', 0)} | {r['surviving']} ({100 * r['surviving_fraction']:.1f}%) |")
     lines = [f"# Mutation testing (`{results['command']}`)", "", *rows, ""]
     for key, r in results["modules"].items():
@@ -196,6 +221,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--children", type=int, default=1, help="mutants tested at once (default 1)")
     parser.add_argument("--nice", type=int, default=15, help="niceness of the mutation runs (default 15)")
     parser.add_argument("--out", type=Path, default=RESULTS / "mutation.json")
+    parser.add_argument("--sample", type=int, help="test a seeded sample of this many mutants per module (a big "
+                        "module's full run takes hours on 2 shared cores)")
     parser.add_argument("--report-only", action="store_true",
                         help="only rewrite the report from the finished runs in --work (after editing the equivalents)")
     args = parser.parse_args(argv)
@@ -213,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
                "modules": dict(old)}
     for key in args.modules:
         results["modules"][key] = run_module(key, base / key.replace("/", "-"), args.children, args.nice,
-                                             args.report_only)
+                                             args.report_only, args.sample)
         r = results["modules"][key]
         print(f"{key}: {r['mutants']} mutants, {r['surviving']} surviving ({100 * r['surviving_fraction']:.1f}%)",
               flush=True)
