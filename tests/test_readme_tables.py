@@ -7,8 +7,8 @@ the generator's own output differs in its last bits between CPU types and MuJoCo
 amplifies them (regenerated on an AMD EPYC with MuJoCo 4.2, dm16's jerk moved 17%).
 
 Every digit must match, on every CPU. Why exact is right for each block:
-- Tables I-II: numpy over the shipped takes (filters, speeds, thresholds), no torch and no threads; the same
-  inputs give the same printed digits.
+- Tables I-II: numpy and scipy over the shipped takes (filters, speeds, thresholds), no torch and no
+  simulation; nothing in them depends on the CPU beyond the last bits, far below the printed digits.
 - Tables III-IV and V: fixed episodes from the shipped split, MuJoCo stepped on one thread, the policy's
   forward pass on one torch thread (``Policy.act``). The one CPU-dependent step is float32 rounding in the
   policy's matrix products (AVX2 and AVX-512 kernels may differ in the last bit); measured, it does not reach
