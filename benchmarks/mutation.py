@@ -191,7 +191,10 @@ def run_module(key: str, work: Path, children: int, niceness: int, report_only: 
         counts[status] = counts.get(status, 0) + 1
     total = len(codes)
     behaviour = total - counts.get("equivalent", 0)
-    return {"module": module, "test_files": tests, "mutants": total, "mutants_in_module": in_module,
+    # the tests this run used, as work_copy wrote them into its pyproject
+    ran_with = json.loads(re.search(r"^pytest_add_cli_args_test_selection = (.*)$", (work / "pyproject.toml").read_text(),
+                                    re.M).group(1))
+    return {"module": module, "test_files": ran_with, "mutants": total, "mutants_in_module": in_module,
             "sampled": total < in_module, "counts": counts,
             "surviving": len(survivors), "surviving_fraction": round(len(survivors) / max(behaviour, 1), 4),
             "survivors": survivors, "equivalent": equivalent, "timeouts": timeouts}
