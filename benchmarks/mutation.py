@@ -192,8 +192,8 @@ def run_module(key: str, work: Path, children: int, niceness: int, report_only: 
     total = len(codes)
     behaviour = total - counts.get("equivalent", 0)
     # the tests this run used, as work_copy wrote them into its pyproject
-    ran_with = json.loads(re.search(r"^pytest_add_cli_args_test_selection = (.*)$", (work / "pyproject.toml").read_text(),
-                                    re.M).group(1))
+    config = (work / "pyproject.toml").read_text()
+    ran_with = json.loads(re.search(r"^pytest_add_cli_args_test_selection = (.*)$", config, re.M).group(1))
     return {"module": module, "test_files": ran_with, "mutants": total, "mutants_in_module": in_module,
             "sampled": total < in_module, "counts": counts,
             "surviving": len(survivors), "surviving_fraction": round(len(survivors) / max(behaviour, 1), 4),
