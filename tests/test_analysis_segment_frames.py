@@ -22,7 +22,17 @@ def takes():
     turn = pointing_take(3.5, [M("right", 0.5, 1.2, 2.0, 2.7)], chest_turn=-1.05)
     cut = pointing_take(9.0, [M("right", 0.5, 1.2, 2.0, 2.7), M("right", 3.5, 4.2, 5.0, 5.7),
                               M("left", 6.5, 7.2, 8.0, 8.7)]).slice(1.5, 7.8)
+    hover = pointing_take(6.0, [M("right", 0.5, 1.3, 2.0, 2.7), M("left", 3.0, 3.8, 4.6, 5.3)], noise_m=0.002,
+                          hover=0.2)
+    noisy_cut = pointing_take(9.0, [M("right", 0.5, 1.2, 2.0, 2.7), M("right", 3.5, 4.2, 5.0, 5.7),
+                                    M("left", 6.5, 7.2, 8.0, 8.7)], noise_m=0.008, seed=1).slice(1.5, 7.8)
+    hover_start = pointing_take(6.0, [M("right", 0.5, 1.3, 2.0, 2.7), M("left", 3.0, 3.8, 4.6, 5.3)], noise_m=0.004,
+                                hover=0.2).slice(1.6, 6.0)
     return {
+        "hover, cut on the hold": segment_clip(hover.slice(0.0, 4.3)),
+        "noisy, cut at both ends": segment_clip(noisy_cut),
+        "noisy, cut at both ends, markers": segment_markers(marker_take(noisy_cut)),
+        "hover, starts on the hold": segment_clip(hover_start),
         "clean clip": segment_clip(clean),
         "clean markers": segment_markers(marker_take(clean)),
         "clean markers, no thorax": segment_markers(marker_take(clean, thorax=False)),
@@ -42,7 +52,12 @@ def takes():
 CLEAN = [("right", 120, 204, 324, 419, False, False), ("left", 481, 576, 660, 755, False, False),
          ("right", 792, 865, 900, 984, False, False)]
 #: (hand, start, rise_end, hold_end, end frames, start censored, end censored) per movement.
+NOISY_CUT = [("right", 0, 0, 73, 139, True, False), ("right", 245, 318, 429, 498, False, False),
+             ("left", 607, 680, 756, 756, False, True)]
 FRAMES = {
+    "hover, cut on the hold": [("right", 61, 157, 241, 321, False, False), ("left", 360, 456, 516, 516, False, True)],
+    "noisy, cut at both ends": NOISY_CUT, "noisy, cut at both ends, markers": NOISY_CUT,
+    "hover, starts on the hold": [("right", 0, 0, 50, 128, True, False), ("left", 169, 271, 366, 440, False, False)],
     "clean clip": CLEAN, "clean markers": CLEAN, "clean markers, no thorax": CLEAN,
     "noisy sway": [("right", 124, 193, 288, 367, False, False), ("left", 486, 583, 653, 738, False, False)],
     "noisy sway markers": [("right", 124, 193, 288, 367, False, False), ("left", 486, 582, 653, 738, False, False)],
@@ -57,7 +72,11 @@ FRAMES = {
 CLEAN_SIGNALS = {"right": (0.656371, 2.208378, 2.208378), "left": (0.656278, 1.657525, 1.657525)}
 EDGE_SIGNALS = {"right": (0.656312, 1.89381, 1.89381), "left": (0.656312, 1.89381, 1.89381)}
 #: Per hand: peak displacement (m, body frame), peak speed in the outer frame and in the body frame (m/s).
+NOISY_CUT_SIGNALS = {"right": (0.662136, 2.02517, 2.02517), "left": (0.660553, 2.044758, 2.044758)}
 SIGNALS = {
+    "hover, cut on the hold": {"right": (0.656896, 1.991933, 1.991933), "left": (0.658015, 2.003995, 2.003995)},
+    "noisy, cut at both ends": NOISY_CUT_SIGNALS, "noisy, cut at both ends, markers": NOISY_CUT_SIGNALS,
+    "hover, starts on the hold": {"right": (0.65809, 1.984012, 1.984012), "left": (0.660288, 2.023965, 2.023965)},
     "clean clip": CLEAN_SIGNALS, "clean markers": CLEAN_SIGNALS, "clean markers, no thorax": CLEAN_SIGNALS,
     "noisy sway": {"right": (0.659953, 2.271834, 2.271834), "left": (0.660453, 1.677352, 1.677352)},
     "noisy sway markers": {"right": (0.659953, 2.260931, 2.271834), "left": (0.660453, 1.678579, 1.677352)},
