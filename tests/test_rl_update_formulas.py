@@ -342,6 +342,7 @@ def test_a_rollout_bootstraps_from_where_each_episode_ended():
     assert rollout.obs.shape == (4, 2, 1) and rollout.actions.shape == (4, 2, ACT) and rollout.num_samples == 8
     np.testing.assert_array_equal(rollout.raw_obs[:, :, 0], [[0, 0], [1, 1], [0, 2], [1, 0]])
     np.testing.assert_array_equal(rollout.rewards.numpy(), [[1, 1], [2, 2], [1, 3], [2, 1]])
+    assert rollout.rewards.dtype == torch.float32  # the env's float64 rewards, as the networks' float32
     np.testing.assert_array_equal(rollout.dones.numpy(), [[False, False], [True, False], [False, True], [True, False]])
     expected = torch.stack([v([1, 1]), v([2, 2]), v([1, 0]), v([2, 1])])  # V(s') of the observation stepped into...
     expected[1, 0] = v([2, 0])[0]  # ... V(final obs) where env 0 was truncated ...
@@ -352,6 +353,11 @@ def test_a_rollout_bootstraps_from_where_each_episode_ended():
     assert rollout.logp.shape == (4, 2) and logp.shape == (2,)
     np.testing.assert_array_equal(last, [[0], [1]])
     assert seen[1] == ([2.0, 2.0], [False, False], [True, False]) and len(seen) == 4
+
+
+def test_both_networks_use_the_configured_activation():
+    ppo = PPO(OBS, ACT, PPOConfig(actor_hidden=[4], critic_hidden=[4], activation="tanh"))
+    assert isinstance(ppo.actor.mean_net[1], torch.nn.Tanh) and isinstance(ppo.critic.net[1], torch.nn.Tanh)
 
 
 def test_configs_are_recorded_as_plain_dicts():

@@ -116,3 +116,22 @@ def test_reading_angles_honour_an_explicit_eye_weight():
     assert np.degrees(facing_arm) == pytest.approx(3.0, abs=1e-9)  # the biased arm line alone
     facing = rw.reading_angles(pose, np.array([0]), target, "facing")[0, 0]
     assert np.degrees(facing) > 3.0  # the default half-and-half mix adds the eye line, 45 degrees down
+
+
+def test_legibility_reads_from_the_given_viewpoint_and_stays_finite_under_a_sharp_spread():
+    from deixis.observer import observe
+
+    pose = _pointer([[0.6, 0.0, 0.0], [-0.6, 0.0, 0.0]])  # the second points away from everything
+    target = np.array([[3.0, 0.0, 0.0], [3.0, 0.0, 0.0]])
+    distractors = np.array([[[3.0, 0.3, 0.0]], [[3.0, 0.3, 0.0]]])
+    beside = rw.legibility_reward(pose, np.array([0, 0]), target, distractors, view="beside", sd_deg=1.0)
+    for i in range(2):
+        objects = np.concatenate([target[i : i + 1], distractors[i]])
+        expected = observe(pose[i : i + 1], "right", objects, "bayes", "beside", sd_deg=1.0)[0, 0]
+        assert beside[i] == pytest.approx(expected, rel=1e-9)
+    assert np.all(np.isfinite(beside)) and beside[0] > 0.99
+    near = np.array([[[3.0, 0.1, 0.1]], [[3.0, 0.1, 0.1]]])  # close enough that the reading line matters
+    views = [rw.legibility_reward(pose[:1], np.array([0]), target[:1], near[:1], view=v)[0] for v in ("beside", "facing")]
+    expected = [observe(pose[:1], "right", np.concatenate([target[:1], near[0]]), "bayes", v)[0, 0]
+                for v in ("beside", "facing")]
+    assert views == pytest.approx(expected, rel=1e-9) and abs(views[0] - views[1]) > 1e-3
