@@ -66,6 +66,8 @@ COPY = ("src/", "tests/", "benchmarks/", "tools/", "docs/", "README.md", "pyproj
 #: name: when the code changes and mutmut renumbers, a stale entry no longer matches and its mutant is reported
 #: as a survivor again.
 EQUIVALENT = json.loads((ROOT / "benchmarks" / "mutation_equivalent.json").read_text())
+#: Survivors that do change behaviour, each with why no fast test sees it (they still count as surviving).
+KNOWN = json.loads((ROOT / "benchmarks" / "mutation_survivors.json").read_text())
 BAD = ("survived", "no tests", "suspicious", "segfault")  # statuses that count against a module
 
 
@@ -187,6 +189,8 @@ def run_module(key: str, work: Path, children: int, niceness: int, report_only: 
                 equivalent.append(row)
                 status = "equivalent"
             else:
+                if KNOWN.get(name, {}).get("mutated_line") == after:
+                    row["why"] = KNOWN[name]["why"]
                 (timeouts if status == "timeout" else survivors).append(row)
         counts[status] = counts.get(status, 0) + 1
     total = len(codes)
@@ -211,7 +215,8 @@ def markdown(results: dict) -> str:
     lines = [f"# Mutation testing (`{results['command']}`)", "", *rows, ""]
     for key, r in results["modules"].items():
         for s in r["survivors"]:
-            lines.append(f"- survives: `{s['at']}` `{s['was']}` -> `{s['now']}` ({s['status']})")
+            why = f": {s['why']}" if "why" in s else ""
+            lines.append(f"- survives: `{s['at']}` `{s['was']}` -> `{s['now']}` ({s['status']}){why}")
         for s in r["equivalent"]:
             lines.append(f"- equivalent: `{s['at']}` `{s['was']}` -> `{s['now']}`: {s['reason']}")
     return "\n".join(lines) + "\n"
