@@ -94,3 +94,23 @@ def test_marker_rays_use_elbow_hand_head_and_finger_markers():
     np.testing.assert_array_equal(rays["eye_fingertip"][0], positions[:, 2:4].mean(axis=1))
     np.testing.assert_array_equal(rays["eye_fingertip"][1], positions[:, 1])
     assert am.marker_rays(MarkerTake(RATE, ["RWRA"], positions[:, :1], source="x.c3d"), "right", hand) == {}
+
+
+def test_the_csv_row_has_the_documented_columns():
+    m = am.movement_metrics("t", 0, "task", Movement("right", 0.0, 0.2, 0.3, 0.4), np.ones(5), RATE,
+                            rays_at(np.full(5, 20.0)), TARGET)
+    assert list(m.row()) == [
+        "take", "index", "task", "hand", "target_id", "quadrant", "start_s", "rise_end_s", "hold_end_s", "end_s",
+        "start_censored", "end_censored", "duration_s", "rise_time_s", "peak_speed_mm_s", "mean_speed_mm_s",
+        *(f"{rule}_{key}" for rule in ("forearm", "eye_fingertip")
+          for key in ("angle_deg", "theta_hat", "reward", "reward_normalised"))]
+
+
+def test_frames_of_an_empty_interval_and_rays_of_missing_markers():
+    times = np.arange(6) / RATE
+    assert am._frames(times, 0.3, 0.1) == slice(3, 4)  # still one frame
+    positions = np.zeros((2, 2, 3))
+    hand = np.ones((2, 3))
+    only_right = MarkerTake(RATE, ["RELB", "RFIN"], positions, source="x.c3d")
+    assert am.marker_rays(only_right, "left", hand) == {}  # no markers for that hand
+    assert set(am.marker_rays(only_right, "right", hand)) == {"forearm"}  # a finger but no head: no eye ray
