@@ -40,7 +40,8 @@ def test_segmenter_thresholds_and_walk_rules():
     so Table II's rise, hold and return times, and Table I's peak speeds and apex angles. ``onset_fraction``
     (movement onset and end at 5% of the peak speed, the README's stated method) is where the boundary walks
     start: measured, 0.08 or 0.15 moves none of the default dataset's 122 movements, as each walk goes on to
-    the speed's foot, so only this pin catches it."""
+    the speed's foot; besides this pin, 0.08 moves the frames of a hand-built take that starts on a hold
+    (tests/test_analysis_segment_frames.py)."""
     assert dataclasses.asdict(SegmentationConfig()) == {
         "cutoff_hz": 10.0, "plane": "3d", "min_peak": 0.15, "min_prominence": 0.10, "rest_radius": 0.05,
         "onset_fraction": 0.05, "split_fraction": 0.5, "min_correction": 0.018, "min_duration": 0.3,
