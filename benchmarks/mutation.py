@@ -11,7 +11,8 @@ under ``nice -n 15``, with only the fast tests ``MODULES`` maps it to, so a muta
 suite's minutes. mutmut 3 mutates code inside functions (defaults included), not module-level constants: those
 are pinned by ``tests/test_pinned_formulas.py``. Writes ``benchmarks/results/mutation.json`` (every surviving
 mutant with its file, line and change; the equivalent ones with the reason) and ``mutation.md`` (the table);
-a run of some modules keeps the others' earlier results. Not run in CI: it takes about an hour for all.
+a run of some modules keeps the others' earlier results. Not run in CI: on 2 shared cores the small modules take
+minutes each, the big ones hours (``--sample N`` tests a seeded sample of N).
 """
 
 from __future__ import annotations
