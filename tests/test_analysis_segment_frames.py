@@ -105,3 +105,30 @@ def test_the_hand_signals_peak_as_recorded(segmentations, name):
     got = {hand: (float(np.nanmax(s.displacement)), float(np.nanmax(s.speed)), float(np.nanmax(s.body_speed)))
            for hand, s in segmentations[name].signals.items()}
     assert got == {hand: pytest.approx(v, abs=2e-6) for hand, v in SIGNALS[name].items()}
+
+
+def test_a_short_track_between_two_gaps_is_skipped_with_its_notes():
+    from deixis.analysis.segment import segment_markers as by_markers
+
+    take = marker_take(pointing_take(9.5, [M("right", 1.0, 1.7, 2.5, 3.2), M("left", 4.0, 4.6, 5.2, 5.9)]))
+    take.positions[int(2.0 * FPS):int(2.3 * FPS), 0] = np.nan
+    take.positions[int(2.6 * FPS):int(2.9 * FPS), 0] = np.nan
+    seg = by_markers(take)
+    assert seg.notes == ["right hand track has a gap (NaN) from 2.00 to 2.29 s",
+                         "right hand track has a gap (NaN) from 2.60 to 2.89 s",
+                         "right hand movement peaking at 1.70 s is cut by a gap in the hand track; skipped",
+                         "right hand track from 2.30 s is under 0.5 s between gaps; skipped",
+                         "right hand movement peaking at 2.90 s is cut by a gap in the hand track; skipped"]
+    assert [(m.hand, round(m.start * FPS), round(m.end * FPS)) for m in seg.movements] == [("left", 480, 708)]
+
+
+def test_two_hands_at_once_count_as_the_one_that_moved_more():
+    from analysis_fixtures import raised_pose
+
+    both = pointing_take(4.0, [M("right", 1.0, 1.7, 2.5, 3.2), M("left", 1.1, 1.8, 2.4, 3.1)],
+                         poses=[raised_pose("right"), raised_pose("left", flexion=0.9)])
+    seg = segment_clip(both)
+    assert seg.notes == ["left hand moved (1.10-3.10 s) while the right hand pointed; counted as one movement of "
+                         "the hand that moved more"]
+    assert [(m.hand, round(m.start * FPS), round(m.rise_end * FPS), round(m.hold_end * FPS), round(m.end * FPS))
+            for m in seg.movements] == [("right", 120, 204, 300, 384)]
