@@ -501,14 +501,7 @@ def table_v(payload: dict) -> str:
         "", f"**Table V per observer** (viewpoint {vp['name']}; accuracy [95% CI]; bayes legibility [95% CI])", "",
         "| model | targets | observer | " + " | ".join(f"{s}°" for s in seps) + " |",
         "|---|---|---|" + "---|" * len(seps)]
-    rows = [(GROUND_TRUTH, "recorded", payload["results_recorded"][GROUND_TRUTH])]
-    for name in payload["results"]:
-        if name == GROUND_TRUTH:
-            continue
-        if payload["results_recorded"].get(name):
-            rows.append((name, "recorded", payload["results_recorded"][name]))
-        if t["region"]:
-            rows.append((name, "all", payload["results"][name]))
+    rows = _table_rows(payload)
     for name, which, res in rows:
         n = next(iter(next(iter(res.values())).values()))["n"]
         for observer in OBSERVERS:
@@ -540,13 +533,9 @@ def table_v(payload: dict) -> str:
     return "\n".join(lines + _cue_table(payload) + _eye_weight_table(payload, seps)) + "\n"
 
 
-def _worst_table(payload: dict, seps: list[str]) -> list[str]:
-    """The headline as Markdown lines: per row and separation the lowest accuracy over the observer matrix,
-    with the observer and viewpoint that gave it."""
-    m = payload["observer_matrix"]
-    lines = [f"**Table V: referential accuracy, worst case** over {len(m['observers'])} observers x "
-             f"{len(m['viewpoints'])} viewpoints (accuracy [95% CI], then the observer and viewpoint that gave it)",
-             "", "| model | targets | " + " | ".join(f"{s}°" for s in seps) + " |", "|---|---|" + "---|" * len(seps)]
+def _table_rows(payload: dict) -> list[tuple[str, str, dict]]:
+    """(row name, which targets, results) of the Markdown tables: the recordings on their movements, then each
+    policy on the recorded movements and on all targets (when there are region targets)."""
     rows = [(GROUND_TRUTH, "recorded", payload["results_recorded"][GROUND_TRUTH])]
     for name in payload["results"]:
         if name == GROUND_TRUTH:
@@ -555,6 +544,17 @@ def _worst_table(payload: dict, seps: list[str]) -> list[str]:
             rows.append((name, "recorded", payload["results_recorded"][name]))
         if payload["targets"]["region"]:
             rows.append((name, "all", payload["results"][name]))
+    return rows
+
+
+def _worst_table(payload: dict, seps: list[str]) -> list[str]:
+    """The headline as Markdown lines: per row and separation the lowest accuracy over the observer matrix,
+    with the observer and viewpoint that gave it."""
+    m = payload["observer_matrix"]
+    lines = [f"**Table V: referential accuracy, worst case** over {len(m['observers'])} observers x "
+             f"{len(m['viewpoints'])} viewpoints (accuracy [95% CI], then the observer and viewpoint that gave it)",
+             "", "| model | targets | " + " | ".join(f"{s}°" for s in seps) + " |", "|---|---|" + "---|" * len(seps)]
+    rows = _table_rows(payload)
     def who(w: dict) -> str:
         if len(w["tied"]) == len(m["observers"]) * len(m["viewpoints"]):
             return "every observer"
