@@ -229,3 +229,21 @@ def test_io_rejects_unknown_extensions_and_mismatched_kinds(tmp_path):
     with pytest.raises(FormatError, match="no such file"):
         io.load(tmp_path / "missing.npz")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_c3d_with_a_repeated_label_says_what_it_renamed(tmp_path):
+    import ezc3d
+
+    from deixis.errors import GuessWarning
+
+    c = ezc3d.c3d()
+    c["parameters"]["POINT"]["RATE"]["value"] = [50.0]
+    c["parameters"]["POINT"]["LABELS"]["value"] = ["RFIN", "LFIN", "RFIN"]
+    c.add_parameter("POINT", "UNITS", ["mm"])
+    points = np.ones((4, 3, 5))
+    points[:3] = np.arange(45, dtype=float).reshape(3, 3, 5)
+    c["data"]["points"] = points
+    c.write(str(tmp_path / "d.c3d"))
+    with pytest.warns(GuessWarning, match=r"repeats 1 label\(s\); the later ones are renamed \(RFIN -> RFIN_1\)"):
+        take = read_c3d(tmp_path / "d.c3d")
+    assert take.labels == ["RFIN", "LFIN", "RFIN_1"]

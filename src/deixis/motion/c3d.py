@@ -97,15 +97,25 @@ def _labels(point_params: dict[str, Any], n_markers: int) -> list[str]:
     # Unlabelled markers get stable names; repeated labels are made unique so lookups stay unambiguous.
     labels += [f"M{i:03d}" for i in range(len(labels), n_markers)]
     seen: dict[str, int] = {}
-    out = []
+    out, renamed = [], []
     for i, label in enumerate(labels):
         label = label or f"M{i:03d}"
         if label in seen:
             seen[label] += 1
+            renamed.append(f"{label} -> {label}_{seen[label]}")
             label = f"{label}_{seen[label]}"
         else:
             seen[label] = 0
         out.append(label)
+    if renamed:  # said, not silent: the marker roles see only the first of each repeated label
+        import warnings
+
+        from deixis.errors import GuessWarning
+
+        warnings.warn(f"C3D POINT:LABELS repeats {len(renamed)} label(s); the later ones are renamed "
+                      f"({', '.join(renamed[:4])}{', ...' if len(renamed) > 4 else ''}) and only the first of each "
+                      "counts for the hand and body roles; give every marker its own label to use them",
+                      GuessWarning, stacklevel=2)
     return out
 
 
