@@ -102,6 +102,7 @@ def test_the_csv_row_has_the_documented_columns():
     assert list(m.row()) == [
         "take", "index", "task", "hand", "target_id", "quadrant", "start_s", "rise_end_s", "hold_end_s", "end_s",
         "start_censored", "end_censored", "duration_s", "rise_time_s", "peak_speed_mm_s", "mean_speed_mm_s",
+        "peak_fraction", "stroke_time_s", "stroke_peak_fraction",
         *(f"{rule}_{key}" for rule in ("forearm", "eye_fingertip")
           for key in ("angle_deg", "theta_hat", "reward", "reward_normalised"))]
 
