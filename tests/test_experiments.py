@@ -102,7 +102,7 @@ def test_bundled_experiments_match_the_paper():
     assert amp.amp.hidden == [1024, 512] and amp.amp.gradient_penalty == 10.0
     dm32 = load_experiment("dm32")
     assert dm32.ppo.actor_hidden == [512, 256] and dm32.ppo.activation == "elu"
-    # The DM configs depart from the prototype's std 0.05 / Adam 3e-4, which did not learn here (README, "Training").
+    # The DM configs depart from the prototype's std 0.05 / Adam 3e-4, which did not learn here (docs/training.md "Training").
     for name in ("dm4", "dm16", "dm32", "dm16-wr"):
         ppo = load_experiment(name).ppo
         assert ppo.learning_rate == 1e-4 and ppo.init_std == 0.2 and not ppo.learn_std and ppo.desired_kl is None

@@ -47,9 +47,17 @@ BLOCK = load_script("tools/refresh_readme_tables.py").BLOCK
 NUMBER = re.compile(r"-?\d+\.\d+|-?\d+")
 
 
+#: Where the generated blocks stand: the README (Tables III-IV) and the documentation pages (the others).
+DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
 def readme_blocks() -> dict[str, tuple[str, str]]:
-    text = (ROOT / "README.md").read_text()
-    return {m["command"]: (m["machine"], m["body"]) for m in BLOCK.finditer(text)}
+    blocks = {}
+    for path in DOCUMENTS:
+        for m in BLOCK.finditer(path.read_text()):
+            assert m["command"] not in blocks, f"two generated blocks for {m['command']!r}"
+            blocks[m["command"]] = (m["machine"], m["body"])
+    return blocks
 
 
 def this_machine() -> str:

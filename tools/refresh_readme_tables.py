@@ -1,4 +1,4 @@
-"""Regenerate the README's generated result blocks (``<!-- generated: COMMAND; machine: ...; ... -->``) by
+"""Regenerate the README's and docs pages' generated result blocks (``<!-- generated: COMMAND; machine: ...; ... -->``) by
 running what each block names, on this machine, and writing its output in place with this machine's name:
 
 - ``deixis evaluate NAMES...``: Tables III-IV, the ``tables.md`` of evaluating those bundled policies on the
@@ -96,8 +96,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="regenerate that block alone")
     args = parser.parse_args(argv)
     machine = f"{cpu_model()}, torch kernels {torch.backends.cpu.get_cpu_capability()}"
-    readme = ROOT / "README.md"
-    text = readme.read_text()
+    documents = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]  # where the blocks stand
 
     def replace(m: re.Match) -> str:
         command = m["command"]
@@ -116,7 +115,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"refreshed: {command}")
         return f"<!-- generated: {command}; machine: {machine}; {m['rest']}-->\n{body.strip()}\n<!-- end generated -->"
 
-    write_text_atomic(readme, BLOCK.sub(replace, text))
+    for path in documents:
+        text = path.read_text()
+        if BLOCK.search(text):
+            write_text_atomic(path, BLOCK.sub(replace, text))
     return 0
 
 

@@ -3,7 +3,7 @@
 ``environment_record()`` collects what can change a number without any change to deixis' inputs: the versions
 of deixis, Python, torch, MuJoCo and numpy, the git commit of the source tree (or "unknown" for an installed
 package), the CPU model and the SIMD level torch dispatches to (AVX2 and AVX-512 kernels round differently,
-so training on another CPU type drifts apart after a few iterations; README, "Reproducibility").
+so training on another CPU type drifts apart after a few iterations; docs/training.md "Reproducibility").
 """
 
 from __future__ import annotations

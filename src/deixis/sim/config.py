@@ -2,7 +2,7 @@
 
 Defaults follow docs/design.md ("Simulation and learning"): 30 Hz control, 1/240 s physics with 8 substeps, DeepMimic's imitation weights and
 scales, the paper's pointing reward on the forearm rule, and w_I / w_G = 0.7 / 0.3. (1/120 s x 4 is stable and
-twice as fast, but DM-32 did not learn to balance on it: README, "Simulation"; torque-saturation chatter, which
+twice as fast, but DM-32 did not learn to balance on it: docs/training.md "Simulation"; torque-saturation chatter, which
 grows with the step, is why it tracks noisy actions worse: see pd_unclamped_damping.)
 """
 
@@ -47,7 +47,7 @@ class SimConfig:
     # saturates. Why: MuJoCo's implicit integrators drop a saturated actuator's kv from the implicit step, so a
     # saturated joint is integrated explicitly and its torque flips between the limits every physics step
     # (velocity chatter of about dt * limit / inertia). That chatter grows with the timestep and is why
-    # 1/120 s x 4 tracks noisy actions worse (README, "Simulation"); f = 0.5 keeps half of kv implicit through
+    # 1/120 s x 4 tracks noisy actions worse (docs/training.md "Simulation"); f = 0.5 keeps half of kv implicit through
     # saturation, which removes it at every step tried (1/480 to 1/60 s; benchmarks/physics_candidates.py).
     pd_unclamped_damping: float = 0.0
     # ----- actions: target = clip(rest + a * half_width, lo - m, hi + m), m = action_widen * (hi - lo) ------
