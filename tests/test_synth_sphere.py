@@ -161,3 +161,14 @@ def test_an_unknown_distribution_is_one_clear_error(tmp_path):
     with pytest.raises(DeixisError, match="unknown synthetic distribution 'moon'; choose one of paper, sphere"):
         generate_dataset(tmp_path / "x", distribution="moon")
     assert not (tmp_path / "x").exists()
+
+
+def test_the_paper_splits_hold_the_same_movements_in_both_distributions(sphere, synthetic_dataset):
+    # what is held out of the paper dataset is held out of the sphere dataset (and the other way round)
+    for name in ("train", "test", "val", "test360", "val360", "dm4", "dm16", "dm32", "amp_fr", "anywhere"):
+        ours, paper = sphere.selection(name).refs, synthetic_dataset.selection(name).refs
+        assert ours == paper, name
+        assert [sphere.movement(r).target_id for r in ours] == \
+            [synthetic_dataset.movement(r).target_id for r in paper], name
+        assert all(np.allclose(sphere.movement_target(a).position, synthetic_dataset.movement_target(b).position)
+                   for a, b in zip(ours, paper)), name

@@ -139,7 +139,9 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
     sphere_rng = np.random.default_rng([seed, SPHERE_STREAM])
     h = humanoid()
     rest = h.rest_pose()
-    solver = ApexSolver(hip_bend=sphere)
+    # The paper's movements keep the paper distribution's posture model (and so its random draws) in both
+    # distributions; the generated sphere movements bend toward low targets.
+    solvers = {"paper": ApexSolver(), "sphere": ApexSolver(hip_bend=True) if sphere else None}
 
     singles = tg.single_targets(rng)
     hands = tg.choose_hands(rng, [p for p, _ in singles])
@@ -174,6 +176,7 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
     apexes, vias, lengths, retract = [], [], [], []
     for k, (task, tid, p, hand, other) in enumerate(jobs):
         job_rng = sphere_rng if task == "sphere" else rng
+        solver = solvers["sphere" if task == "sphere" else "paper"]
         apex = _solve_apex(solver, p, hand, job_rng)
         while apex.eye_ray_angle > EYE_RAY_LIMIT:  # out of this arm's reach along the ray: move the target
             if task == "sphere":  # within its elevation band and side
@@ -209,7 +212,18 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
         peaks = np.full(len(jobs), 0.5)
     planned = []
     for i, (task, tid, p, hand, other) in enumerate(jobs):
-        plan = plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i], rng, peak_at=float(peaks[i]))
+        if task == "sphere":
+            plan = plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i], sphere_rng, peak_at=float(peaks[i]))
+        elif sphere:
+            # The paper part draws exactly what the paper distribution draws (its symmetric plan, discarded), so
+            # that the takes are laid out alike and every (take, index) selection holds the same movements in
+            # both datasets: a movement held out of one is held out of the other. Its own skewed plan draws from
+            # a stream of its own.
+            plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i], rng)
+            plan = plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i],
+                                 np.random.default_rng([seed, SKEW_STREAM, i]), peak_at=float(peaks[i]))
+        else:
+            plan = plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i], rng)
         planned.append(PlannedMovement(task, tid, p, hand, apexes[i], plan, desired[i], other))
 
     with staged_folder(out, force=force) as tmp:
