@@ -188,3 +188,14 @@ def test_tune_runs_a_grid_on_ray_and_ranks_it(tmp_path, ray_cluster, capsys):
     assert main(["curves", str(out), "--out", str(tmp_path / "c.png")]) == 0
     printed = capsys.readouterr().out
     assert "ppo.learning_rate=1e-4" in printed and "ppo.learning_rate=1e-3" in printed
+
+
+def test_seed_lists_are_bounded_before_they_are_spelled_out():
+    from deixis.errors import DeixisError
+    from deixis.multirun import parse_seeds
+
+    assert parse_seeds("0-2,9") == [0, 1, 2, 9]
+    with pytest.raises(DeixisError, match="more than 1000 seeds"):
+        parse_seeds("0-99999999")
+    with pytest.raises(DeixisError, match="seeds run from 0 to 4294967295"):
+        parse_seeds("4294967296")

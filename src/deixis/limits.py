@@ -12,6 +12,10 @@ from dataclasses import dataclass
 from deixis.errors import DeixisError
 
 
+#: Seeds are stored as unsigned 32-bit numbers (numpy, torch and MuJoCo all take them).
+MAX_SEED = 2**32 - 1
+
+
 @dataclass(frozen=True)
 class Limit:
     default: int

@@ -29,6 +29,7 @@ import yaml
 from deixis.errors import DeixisError
 from deixis.experiments import Experiment, load_experiment
 from deixis.fileio import write_text_atomic
+from deixis.limits import MAX_SEED
 
 RUNS_SUMMARY_FILE = "runs.json"
 TUNE_SUMMARY_FILE = "tune.json"
@@ -56,6 +57,10 @@ def parse_seeds(text: str) -> list[int]:
         if first < 0 or last < first:
             raise DeixisError(f"--seeds {text}: {part!r} is not an increasing range of seeds from 0 up; "
                               "write e.g. 0-4")
+        if last > MAX_SEED:
+            raise DeixisError(f"--seeds {text}: seeds run from 0 to {MAX_SEED}, got {last}")
+        if last - first + 1 > MAX_SEEDS:  # refused before the range is spelled out
+            raise DeixisError(f"--seeds {text}: more than {MAX_SEEDS} seeds")
         seeds += [s for s in range(first, last + 1) if s not in seeds]
         if len(seeds) > MAX_SEEDS:
             raise DeixisError(f"--seeds {text}: more than {MAX_SEEDS} seeds")

@@ -2,8 +2,7 @@
 
 from argparse import ArgumentParser, ArgumentTypeError, Namespace
 
-#: Seeds are stored as unsigned 32-bit numbers (numpy, torch and MuJoCo all take them).
-MAX_SEED = 2**32 - 1
+from deixis.limits import MAX_SEED
 
 
 def seed(text: str) -> int:
