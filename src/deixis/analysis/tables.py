@@ -17,6 +17,7 @@ import numpy as np
 
 from deixis.pointing import QUADRANTS, RULES
 from deixis.stats import mean_sd
+from deixis.paper import TABLE_I_COUNTS, TABLE_I_HANDS, TABLE_II
 
 TABLES_FORMAT = "deixis-analysis-tables"
 TABLES_VERSION = 1
@@ -37,19 +38,14 @@ PRECISION_KEYS = ("angle_deg", "theta_hat", "reward")
 PRECISION_LABELS = {"angle_deg": "angle (deg)", "theta_hat": "theta_hat", "reward": "reward r_pt (paper)"}
 RULE_LABELS = {"forearm": "forearm rule", "eye_fingertip": "eye-fingertip rule"}
 
-#: The paper's section III numbers (Tables I and II; 83 single-target movements, actor right-handed).
-PAPER_TARGET_COUNTS = {
-    "front_left_top": 11, "front_right_top": 15, "back_left_top": 8, "back_right_top": 8,
-    "front_left_bottom": 14, "front_right_bottom": 12, "back_left_bottom": 7, "back_right_bottom": 8,
-}
-PAPER_HANDS = {"right": 51, "left": 32}
+#: The paper's section III numbers (Tables I and II; deixis.paper), as the tables print them (speeds in mm/s).
+PAPER_TARGET_COUNTS = TABLE_I_COUNTS
+PAPER_HANDS = TABLE_I_HANDS
 PAPER_MOVEMENTS = {
-    "both": {"duration_s": (2.4, 1.05), "rise_time_s": (0.71, 0.31), "peak_speed_mm_s": (1706, 392),
-             "mean_speed_mm_s": (849, 302)},
-    "dominant": {"duration_s": (2.61, 1.13), "rise_time_s": (0.70, 0.30), "peak_speed_mm_s": (1825, 384),
-                 "mean_speed_mm_s": (925, 317)},
-    "non_dominant": {"duration_s": (2.11, 0.86), "rise_time_s": (0.73, 0.32), "peak_speed_mm_s": (1541, 340),
-                     "mean_speed_mm_s": (745, 244)},
+    group: {"duration_s": TABLE_II[hand]["duration"], "rise_time_s": TABLE_II[hand]["rise_time"],
+            "peak_speed_mm_s": tuple(int(round(v * 1000)) for v in TABLE_II[hand]["peak_speed"]),
+            "mean_speed_mm_s": tuple(int(round(v * 1000)) for v in TABLE_II[hand]["mean_speed"])}
+    for group, hand in (("both", "both"), ("dominant", "right"), ("non_dominant", "left"))
 }
 TASK = "single"
 

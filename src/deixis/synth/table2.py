@@ -14,14 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from deixis.paper import TABLE_II as PAPER_TABLE_II
 from deixis.synth.kinematics import Desired
 
-#: Table II (mean, sd): duration (s), rise time (s), peak speed (m/s), mean speed over the rise (m/s).
-TABLE_II = {
-    "both": {"duration": (2.40, 1.05), "rise_time": (0.71, 0.31), "peak_speed": (1.706, 0.392), "mean_speed": (0.849, 0.302)},
-    "right": {"duration": (2.61, 1.13), "rise_time": (0.70, 0.30), "peak_speed": (1.825, 0.384), "mean_speed": (0.925, 0.317)},
-    "left": {"duration": (2.11, 0.86), "rise_time": (0.73, 0.32), "peak_speed": (1.541, 0.340), "mean_speed": (0.745, 0.244)},
-}
+#: Table II (mean, sd) per hand: duration (s), rise time (s), peak speed (m/s), mean speed over the rise (m/s).
+TABLE_II = PAPER_TABLE_II
 FIELDS = ("rise_time", "mean_speed", "peak_speed", "duration")
 #: Correlations of the copula, in FIELDS order. Slow rises tend to be long ones, fast strokes peak
 #: higher, long holds come with long rises. (The rise-speed link keeps rise x speed close to the narrow

@@ -11,15 +11,13 @@ from __future__ import annotations
 import numpy as np
 
 from deixis.body import SHOULDER_HEIGHT
+from deixis.paper import TABLE_I_COUNTS, TABLE_I_HANDS
 from deixis.pointing import ELEVATION_BANDS, elevation_band, quadrant, rest_eye
 
-#: Table I: single-target counts per quadrant (top/bottom x front/back x left/right).
-QUADRANT_COUNTS = {
-    "front_left_top": 11, "front_right_top": 15, "back_left_top": 8, "back_right_top": 8,
-    "front_left_bottom": 14, "front_right_bottom": 12, "back_left_bottom": 7, "back_right_bottom": 8,
-}
-N_RIGHT_HAND = 51
-N_LEFT_HAND = 32
+#: Table I: single-target counts per quadrant, and per hand (deixis.paper).
+QUADRANT_COUNTS = TABLE_I_COUNTS
+N_RIGHT_HAND = TABLE_I_HANDS["right"]
+N_LEFT_HAND = TABLE_I_HANDS["left"]
 DISTANCE_RANGE = (1.5, 4.0)  # m, horizontal distance from the actor
 FRONT_AZIMUTH = (np.deg2rad(12), np.deg2rad(80))  # |azimuth| of front targets
 BACK_AZIMUTH = (np.deg2rad(100), np.deg2rad(150))  # |azimuth| of back targets (the feet stay planted)
