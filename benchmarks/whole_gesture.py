@@ -27,7 +27,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-BACK_RADIUS_M = 0.05
 
 
 def main() -> None:
@@ -35,7 +34,7 @@ def main() -> None:
     from deixis.default_data import open_dataset
     from deixis.evaluation.protocol import heldout_episodes, policy_rule, robust_stats
     from deixis.fileio import write_text_atomic
-    from deixis.generate import Request, generate
+    from deixis.generate import REST_RADIUS_M, Request, generate
     from deixis.pointing import pose_pointing_angle
     from deixis.rl.policy import load_policy
 
@@ -71,7 +70,7 @@ def main() -> None:
             row["apex_angle_deg"] = float(at_apex)
             row["hold_drift_deg"] = float(np.abs(angle[hold] - at_apex).max())
             far = np.linalg.norm(wrist_positions(clip.joints, ep.hand) - rest[ep.hand], axis=-1)
-            back = np.flatnonzero((t > meta["withdrawn_s"]) & (far <= BACK_RADIUS_M))
+            back = np.flatnonzero((t > meta["withdrawn_s"]) & (far <= REST_RADIUS_M))
             row["back_after_s"] = None if not len(back) else float(t[back[0]] - meta["withdrawn_s"])
         phases = res.phases or {}
         if phases.get("hold_end") is not None and phases.get("end") is not None:

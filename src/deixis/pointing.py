@@ -107,11 +107,20 @@ def elevation_band(target: np.ndarray) -> str:
     raise ValueError(f"elevation {el} outside every band")
 
 
+#: The two sides ``side`` names.
+SIDES = ("front", "back")
+
+
+def side(target: np.ndarray) -> str:
+    """"front" or "back": the sign of a target's x in the character's heading frame (x = 0 is front)."""
+    return "front" if float(np.asarray(target, float)[0]) >= 0 else "back"
+
+
 def quadrant(target: np.ndarray, shoulder_height: float = SHOULDER_HEIGHT) -> str:
     """Quadrant name of a target in the character's heading frame, e.g. ``front_left_top``: top is at or above
     the shoulders (``body.SHOULDER_HEIGHT``), bottom below them (``quadrant_height`` says it in words)."""
     x, y, z = np.asarray(target, float)
-    fb = "front" if x >= 0 else "back"
+    fb = side(target)
     lr = "left" if y >= 0 else "right"
     tb = "top" if z >= shoulder_height else "bottom"
     return f"{fb}_{lr}_{tb}"

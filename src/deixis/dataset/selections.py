@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from deixis.dataset.refs import MovementRef, Selection
-from deixis.pointing import ELEVATION_BANDS, elevation_band, quadrant
+from deixis.pointing import ELEVATION_BANDS, SIDES, elevation_band, quadrant, side
 
 if TYPE_CHECKING:  # the folder calls this module (Dataset.make_standard_selections)
     from deixis.dataset.folder import Dataset
@@ -43,7 +43,6 @@ N_BACK = 12  # of each 360 split: 3 per back quadrant
 #: The selections that span the whole space (every quadrant), so evaluation reports them per quadrant.
 SPLITS_360 = ("test360", "val360")
 N_SPHERE_HELD_OUT = 3  # of each sphere split, per elevation band and side
-SPHERE_SIDES = ("front", "back")
 #: The held-out test splits: only ``deixis evaluate`` looks at them, never training or its checks.
 TEST_SPLITS = ("test", "test360", "test_sphere")
 
@@ -117,9 +116,9 @@ def _sphere_selections(ds: "Dataset", sphere: list[MovementRef], train: list[Mov
     groups: dict[tuple[str, str], list[MovementRef]] = defaultdict(list)
     for ref in sphere:
         p = ds.movement_target(ref).position
-        groups[(elevation_band(p), "front" if p[0] >= 0 else "back")].append(ref)
+        groups[(elevation_band(p), side(p))].append(ref)
     test, val = [], []
-    for key in [(b, side) for b in ELEVATION_BANDS for side in SPHERE_SIDES]:
+    for key in [(b, fb) for b in ELEVATION_BANDS for fb in SIDES]:
         order = [groups[key][i] for i in rng.permutation(len(groups[key]))]
         test += order[:N_SPHERE_HELD_OUT]
         val += order[N_SPHERE_HELD_OUT:2 * N_SPHERE_HELD_OUT]

@@ -22,10 +22,9 @@ from deixis.errors import DeixisError
 from deixis.evaluation.protocol import (EvalEpisode, Policy, apex_index, best_moment_angles, control_steps,
                                         policy_rule, robust_stats, rollout_from_rest)
 from deixis.evaluation.single import DEFAULT_DURATION_S, default_hand
-from deixis.pointing import ELEVATION_BANDS, QUADRANTS, elevation_band, quadrant
+from deixis.pointing import ELEVATION_BANDS, QUADRANTS, SIDES, elevation_band, quadrant, side
 
 GROUPINGS = ("quadrant", "band")
-SIDES = ("front", "back")
 DEFAULT_PER_GROUP = 30
 #: At most this many targets per region (the rollouts of all regions run as one batch).
 MAX_PER_GROUP = 500
@@ -37,7 +36,7 @@ def group_names(grouping: str) -> list[str]:
     if grouping == "quadrant":
         return list(QUADRANTS)
     if grouping == "band":
-        return [f"{side} {band}" for side in SIDES for band in ELEVATION_BANDS]
+        return [f"{fb} {band}" for fb in SIDES for band in ELEVATION_BANDS]
     raise DeixisError(f"grouping must be one of {GROUPINGS}, got {grouping!r}")
 
 
@@ -46,7 +45,7 @@ def group_of(target: np.ndarray, grouping: str) -> str:
     target = np.asarray(target, float)
     if grouping == "quadrant":
         return quadrant(target)
-    return f"{'front' if target[0] >= 0 else 'back'} {elevation_band(target)}"
+    return f"{side(target)} {elevation_band(target)}"
 
 
 def grouping_for(selection: str) -> str:
@@ -67,8 +66,8 @@ def group_targets(grouping: str, per_group: int, seed: int = GROUP_SEED) -> list
             if grouping == "quadrant":
                 p = tg.sample_target(rng, name)
             else:
-                side, band = name.split(" ")
-                p = tg.sphere_target(rng, band, side)
+                fb, band = name.split(" ")
+                p = tg.sphere_target(rng, band, fb)
             out.append((name, p))
     return out
 

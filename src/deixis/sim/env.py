@@ -29,7 +29,7 @@ from deixis.sim.config import SimConfig
 from deixis.sim.goals import sample_space_targets, side_hands
 from deixis.sim.observations import (aim_observation, context_observation, end_effector_positions,
                                      goal_observation, joint_rotations, joint_velocity_vector, observation_dim,
-                                     observation_layout, state_observation)
+                                     observation_layout, state_observation, to_frame)
 from deixis.sim.physics import BatchPhysics, Physics
 from deixis.sim.reference import END_EFFECTOR_INDICES, ReferenceBank
 
@@ -389,8 +389,8 @@ class PointingVecEnv(VectorEnv):
                 reward = reward + cfg.w_legibility * paid * legible
             extra["reward_legibility"] = legible
         if gone is not None:
-            rows = np.arange(n)
-            rel = np.einsum("nij,nj->ni", kin.heading, kin.body_pos[rows, self._wrist[self.hand]] - kin.body_pos[:, 0])
+            wrist = kin.body_pos[np.arange(n), self._wrist[self.hand]] - kin.body_pos[:, 0]
+            rel = to_frame(kin.heading, wrist[:, None])[:, 0]
             rest = rw.rest_reward(rel, self._rest_wrist[self.hand], cfg.rest_scale)
             reward = reward + (cfg.w_task + cfg.w_precision) * gone * rest
             extra["reward_rest"] = rest

@@ -19,7 +19,7 @@ from deixis.dataset.folder import Dataset
 from deixis.dataset.staging import check_destination, staged_folder
 from deixis.errors import DeixisError
 from deixis.motion.clip import MotionClip, Movement, SpeechEvent, Target
-from deixis.pointing import elevation_band, elevation_deg, quadrant
+from deixis.pointing import elevation_band, elevation_deg, quadrant, side
 from deixis.synth.version import DISTRIBUTION_VERSIONS
 from deixis.synth import targets as tg
 from deixis.synth.kinematics import (
@@ -120,11 +120,6 @@ def _movement(start: float, pm: PlannedMovement) -> Movement:
     return Movement(pm.hand, start, start + p.rise_time, start + p.rise_time + p.hold_time, start + p.duration, pm.target_id)
 
 
-def _sphere_hand(rng: np.random.Generator, p: np.ndarray) -> str:
-    """Hand for a sphere target: its side's, the right one crossing to the front left as often as in selection."""
-    return _side_hand(rng, p)
-
-
 def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, force: bool = False,
                      distribution: str = "paper") -> Dataset:
     """Write the synthetic dataset of ``distribution`` ("paper" or "sphere") to ``out`` (atomically) and return
@@ -167,7 +162,7 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
                 jobs.append((task, f"{prefix}{k + 1:02d}{'ab'[j]}", p, _side_hand(rng, p), None))
     if sphere:
         for k, (p, _, _) in enumerate(tg.sphere_targets(sphere_rng)):
-            jobs.append(("sphere", f"u{k + 1:03d}", p, _sphere_hand(sphere_rng, p), None))
+            jobs.append(("sphere", f"u{k + 1:03d}", p, _side_hand(sphere_rng, p), None))
 
     # Progress in steps: one per apex pose, one per hand group's Table II fit and plans, one per take.
     n_sphere = sum(j[0] == "sphere" for j in jobs)
@@ -180,7 +175,7 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
         apex = _solve_apex(solver, p, hand, job_rng)
         while apex.eye_ray_angle > EYE_RAY_LIMIT:  # out of this arm's reach along the ray: move the target
             if task == "sphere":  # within its elevation band and side
-                p = tg.sphere_target(sphere_rng, elevation_band(p), "front" if p[0] >= 0 else "back")
+                p = tg.sphere_target(sphere_rng, elevation_band(p), side(p))
             else:
                 p = tg.sample_target(rng, quadrant(p))
             apex = _solve_apex(solver, p, hand, job_rng)

@@ -12,7 +12,7 @@ import numpy as np
 
 from deixis.body import SHOULDER_HEIGHT
 from deixis.paper import TABLE_I_COUNTS, TABLE_I_HANDS
-from deixis.pointing import ELEVATION_BANDS, elevation_band, quadrant, rest_eye
+from deixis.pointing import ELEVATION_BANDS, SIDES, elevation_band, quadrant, rest_eye, side as side_of
 
 #: Table I: single-target counts per quadrant, and per hand (deixis.paper).
 QUADRANT_COUNTS = TABLE_I_COUNTS
@@ -96,11 +96,11 @@ def sphere_target(rng: np.random.Generator, band: str, side: str) -> np.ndarray:
         if eye[2] + r * d[2] < FLOOR_CLEARANCE:
             r = (eye[2] - FLOOR_CLEARANCE) / -d[2]
         p = eye + r * d
-        if elevation_band(p) == band and ((p[0] >= 0) == (side == "front")):  # azimuth 90 exactly is front
+        if elevation_band(p) == band and side_of(p) == side:  # azimuth 90 exactly is front
             return p
 
 
 def sphere_targets(rng: np.random.Generator) -> list[tuple[np.ndarray, str, str]]:
     """(position, band, side) of the sphere movements: ``SPHERE_PER_GROUP`` per elevation band and side."""
-    return [(sphere_target(rng, band, side), band, side) for band in ELEVATION_BANDS for side in ("front", "back")
+    return [(sphere_target(rng, band, side), band, side) for band in ELEVATION_BANDS for side in SIDES
             for _ in range(SPHERE_PER_GROUP)]
