@@ -622,6 +622,33 @@ def test_ctrl_c_while_generate_replaces_a_folder_keeps_every_earlier_file(tmp_pa
     assert _temporaries(out) == []
 
 
+def test_ctrl_c_that_an_extension_import_turns_into_an_import_error_is_still_one_line(capsys, monkeypatch):
+    """A real SIGINT while a C extension imports (as numpy does at start-up, where the KeyboardInterrupt comes
+    back as "PyCapsule_Import could not import module ..."): the user still reads one line, exit 130."""
+    def build_parser():
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1)  # the handler runs here
+        except KeyboardInterrupt:
+            raise ImportError('PyCapsule_Import could not import module "datetime"') from None
+        raise AssertionError("no SIGINT arrived")
+
+    previous = signal.getsignal(signal.SIGINT)
+    monkeypatch.setattr(cli, "build_parser", build_parser)
+    try:
+        assert cli.main(["sweep", "dm4"]) == 130
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert capsys.readouterr().err == "deixis: interrupted\n"
+    # an ImportError of its own, with no Ctrl-C, is not hidden as an interrupt
+    monkeypatch.setattr(cli, "build_parser", lambda: (_ for _ in ()).throw(ImportError("no module named x")))
+    try:
+        with pytest.raises(ImportError, match="no module named x"):
+            cli.main(["sweep", "dm4"])
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 @on_linux
 def test_ctrl_c_during_start_up_is_one_line(tmp_path):
     """SIGINT once the command modules are being imported (numpy is mapped), before any work."""

@@ -6,7 +6,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
+import signal
 import sys
+import threading
 import warnings
 
 from deixis import __version__, commands
@@ -39,6 +41,17 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
         _PYTHON_SHOW_WARNING(message, category, filename, lineno, file, line)
 
 
+#: Whether Ctrl-C came during this command. A C extension that is being imported when it comes (numpy's, mid
+#: start-up) turns the KeyboardInterrupt into an ImportError; the flag says what that ImportError really was.
+_interrupted = False
+
+
+def _on_interrupt(signum, frame):
+    global _interrupted
+    _interrupted = True
+    raise KeyboardInterrupt
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog="deixis", description="Human-like pointing for a simulated humanoid.")
     parser.add_argument("--version", action="version", version=f"deixis {__version__}")
@@ -50,6 +63,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    global _interrupted
+    _interrupted = False
+    if threading.current_thread() is threading.main_thread():  # signal handlers belong to the main thread
+        signal.signal(signal.SIGINT, _on_interrupt)
     try:
         parser = build_parser()  # imports every command: Ctrl-C can come here too
         args = parser.parse_args(argv)
@@ -66,6 +83,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"deixis: error: {one_line(err)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        print("deixis: interrupted", file=sys.stderr)
+        return 130
+    except ImportError:
+        if not _interrupted:
+            raise
         print("deixis: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # `deixis info x | head`: the reader left; not an error of ours
