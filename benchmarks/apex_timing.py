@@ -3,8 +3,8 @@ targets.)
 
 For the 12 targets of the default dataset's ``test`` selection (target = the clip's first target, hand = its
 first movement's hand) and each T of ``--apex-at``: generates the motion as ``deixis generate`` does
-(``deixis.generate.generate``), writes it as npz, reads it back and measures its apex on the file with the same
-definition (``deixis.generate.measure_phases``). A T earlier than the policy's apex can come for a target is
+(``deixis.outputs.gestures.generate``), writes it as npz, reads it back and measures its apex on the file with the same
+definition (``deixis.outputs.gestures.measure_phases``). A T earlier than the policy's apex can come for a target is
 refused by the command (with the earliest possible T); it is counted as refused, and as a miss in the fraction
 over all targets. Prints one row per target and T and writes benchmarks/results/apex_timing.json.
 
@@ -37,7 +37,7 @@ def main() -> None:
 
     from deixis.default_data import default_dataset
     from deixis.errors import DeixisError
-    from deixis.generate import Request, generate, measure_phases
+    from deixis.outputs.gestures import Request, generate, measure_phases
     from deixis.motion import io
     from deixis.rl.policy import default_policy_name, load_policy
 

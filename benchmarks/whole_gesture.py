@@ -34,7 +34,7 @@ def main() -> None:
     from deixis.default_data import open_dataset
     from deixis.evaluation.protocol import heldout_episodes, policy_rule, robust_stats
     from deixis.fileio import write_text_atomic
-    from deixis.generate import REST_RADIUS_M, Request, generate
+    from deixis.outputs.gestures import REST_RADIUS_M, Request, generate
     from deixis.pointing import pose_pointing_angle
     from deixis.rl.policy import load_policy
 

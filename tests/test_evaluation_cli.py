@@ -148,7 +148,7 @@ def test_every_policy_help_names_the_default():
 def need_offscreen_gl() -> None:
     pytest.importorskip("imageio_ffmpeg")
     try:
-        from deixis.render import MotionRenderer
+        from deixis.outputs.render import MotionRenderer
 
         MotionRenderer(64, 48).close()
     except Exception as err:  # no OpenGL on this machine: nothing to render with

@@ -9,7 +9,7 @@ import pytest
 
 from deixis.body import humanoid
 from deixis.cli import main
-from deixis.export import export_onnx, sidecar_path
+from deixis.outputs.export import export_onnx, sidecar_path
 from deixis.rl.policy import load_policy
 from deixis.sim.config import SimConfig
 from deixis.sim.env import ActionMap
@@ -197,7 +197,7 @@ def test_the_bundles_mjcf_is_the_trained_physics(anywhere_bundle, tmp_path):
 
     import mujoco
 
-    from deixis.export import trained_mjcf
+    from deixis.outputs.export import trained_mjcf
     from deixis.sim.physics import build_model
 
     policy, _, sidecar = anywhere_bundle
@@ -223,7 +223,7 @@ def test_the_example_drives_the_character_without_torch_or_deixis(anywhere_bundl
     from pathlib import Path
 
     from deixis.body import humanoid
-    from deixis.generate import Request, generate
+    from deixis.outputs.gestures import Request, generate
 
     policy, _, sidecar = anywhere_bundle
     blocker = tmp_path / "blocker"

@@ -7,7 +7,7 @@ import pytest
 from deixis import cli
 from deixis.analysis.segment import segment_clip
 from deixis.body import humanoid
-from deixis.generate import Request, _analysis_padded, after_onset, generate, measure_phases, qpos_clip
+from deixis.outputs.gestures import Request, _analysis_padded, after_onset, generate, measure_phases, qpos_clip
 from deixis.motion import io
 from deixis.rl.policy import load_policy
 
@@ -86,7 +86,7 @@ def test_the_npz_speaks_the_policys_rule(tmp_path, capsys):
     """anywhere aims by the eye-fingertip rule: the npz names it, its angle curve is that rule's (near 0 in the
     hold, where the forearm's misses by tens of degrees), both curves are stored, no phase starts before the
     target's onset, `deixis view --clip` draws that rule's ray and `deixis info` says why a target is bottom."""
-    from deixis.viewer import ClipPlayback
+    from deixis.outputs.live import ClipPlayback
 
     out = tmp_path / "eye.npz"
     rc, _, err = run_cli(capsys, "generate", "--target", 2.0, -0.9, 1.3, "--apex-at", 1.2, "--policy", "anywhere",
@@ -128,7 +128,7 @@ def test_each_format_round_trips(tmp_path, ext, fps, atol, capsys):
 
 
 def test_the_generated_file_plays(tmp_path, capsys):
-    from deixis.viewer import ClipPlayback
+    from deixis.outputs.live import ClipPlayback
 
     out = tmp_path / "play.npz"
     run_cli(capsys, "generate", "--target", *TARGET, "--policy", POLICY, "--out", out)

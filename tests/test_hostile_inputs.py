@@ -45,11 +45,11 @@ def no_work(monkeypatch):
     def forbidden(*args, **kwargs):
         raise AssertionError("the command started the expensive work before refusing")
 
-    import deixis.render
+    import deixis.outputs.render
     import deixis.rl.policy
 
     monkeypatch.setattr(deixis.rl.policy, "load_policy", forbidden)
-    monkeypatch.setattr(deixis.render, "MotionRenderer", forbidden)
+    monkeypatch.setattr(deixis.outputs.render, "MotionRenderer", forbidden)
 
 
 def recordings(tmp_path: Path, targets: str, transcript: str | None = None, bom: bool = False) -> Path:

@@ -13,7 +13,7 @@ import pytest
 from deixis.cli import main
 from deixis.errors import DeixisError
 from deixis.rl.policy import load_policy
-from deixis.viewer import Goal, LiveSession
+from deixis.outputs.live import Goal, LiveSession
 from screen_checks import free_port
 
 FIRST, SECOND = np.array([2.0, -0.9, 1.45]), np.array([1.5, 0.8, 1.2])
@@ -64,7 +64,7 @@ def ray_angle(viewer) -> float:
 @pytest.mark.slow
 def test_dragging_the_target_turns_the_character_toward_it():
     pytest.importorskip("viser")
-    from deixis.serve import BrowserViewer
+    from deixis.outputs.serve import BrowserViewer
 
     port = free_port()
     viewer = BrowserViewer("amp-fr", host="127.0.0.1", port=port, target=FIRST)
@@ -97,7 +97,7 @@ def test_dragging_the_target_turns_the_character_toward_it():
 
 def test_hand_and_policy_pickers():
     pytest.importorskip("viser")
-    from deixis.serve import BrowserViewer
+    from deixis.outputs.serve import BrowserViewer
 
     viewer = BrowserViewer("amp-fr", host="127.0.0.1", port=free_port(), target=FIRST)
     try:
@@ -115,7 +115,7 @@ def test_hand_and_policy_pickers():
 
 
 def test_readout_names_the_rule_of_the_policy(eye_rule_policy):
-    from deixis.serve import BrowserViewer
+    from deixis.outputs.serve import BrowserViewer
 
     for policy, label in (("amp-fr", "forearm-target angle **"),
                           (str(eye_rule_policy), "eye-fingertip-target angle **")):
@@ -175,7 +175,7 @@ def test_without_viser_it_says_how_to_install(capsys, monkeypatch, no_heavy_work
 
 
 def test_capsule_mesh_is_closed_and_faces_outward():
-    from deixis.serve import capsule_mesh
+    from deixis.outputs.serve import capsule_mesh
 
     vertices, faces = capsule_mesh(0.05, 0.1)
     assert np.allclose(np.abs(vertices[:, 2]).max(), 0.15, atol=1e-6)
@@ -191,7 +191,7 @@ def test_capsule_mesh_is_closed_and_faces_outward():
 def test_a_context_policys_distractors_appear_around_the_target_and_follow_it():
     pytest.importorskip("viser")
     from deixis.context import angles_at
-    from deixis.serve import BrowserViewer
+    from deixis.outputs.serve import BrowserViewer
 
     viewer = BrowserViewer("context", host="127.0.0.1", port=free_port(), target=FIRST, policy_names=["context",
                                                                                                        "amp-fr"])

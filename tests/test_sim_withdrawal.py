@@ -111,7 +111,7 @@ class ApexThenRest:
 
 def test_generate_hold_gives_a_whole_gesture_that_ends_at_rest():
     from deixis.body import wrist_positions
-    from deixis.generate import REST_RADIUS_M, Request, generate
+    from deixis.outputs.gestures import REST_RADIUS_M, Request, generate
 
     target = np.array([1.5, -0.5, 0.7])  # low in front: a snap there keeps the controller standing
     plain = generate(ApexThenRest(target), [Request("g", target, "right")], 2.4)[0]
@@ -144,7 +144,7 @@ def test_generate_hold_refuses_a_policy_that_cannot_retract(tmp_path):
 
 def test_a_targets_csv_may_give_each_row_its_hold(tmp_path):
     from deixis.errors import FormatError
-    from deixis.generate import read_targets_csv
+    from deixis.outputs.gestures import read_targets_csv
 
     path = tmp_path / "t.csv"
     path.write_text("name,x,y,z,hold\na,2,-0.9,1.45,1.5\nb,2,0.9,1.45,\n")
@@ -158,7 +158,7 @@ def test_a_targets_csv_may_give_each_row_its_hold(tmp_path):
 def test_the_live_session_retracts_on_the_delete_key_and_says_why_when_it_cannot():
     from deixis.body import wrist_positions
     from deixis.rl.policy import load_policy
-    from deixis.viewer import KEY_DELETE, WITHDRAW_KEY, Goal, LiveSession
+    from deixis.outputs.live import KEY_DELETE, WITHDRAW_KEY, Goal, LiveSession
 
     target = np.array([1.5, -0.5, 0.7])
     session = LiveSession(ApexThenRest(target), [Goal(target, "right", "low")], episode_s=6.0)
@@ -192,7 +192,7 @@ def test_the_live_session_retracts_on_the_delete_key_and_says_why_when_it_cannot
 
 def test_the_browser_viewer_reads_the_withdrawal_out():
     pytest.importorskip("viser")
-    from deixis.serve import BrowserViewer
+    from deixis.outputs.serve import BrowserViewer
 
     viewer = BrowserViewer("dm4", port=0, target=np.array([2.0, -0.9, 1.45]))  # not started: no server, no thread
     try:

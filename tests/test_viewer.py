@@ -10,11 +10,11 @@ import pytest
 
 from deixis.body import humanoid
 from deixis.cli import main
+from deixis.outputs import viewer
+from deixis.outputs.live import (KEY_BACKSPACE, KEY_DOWN, KEY_ENTER, KEY_RIGHT, KEY_SPACE, KEY_UP, RANDOM_TARGET_BOX,
+                                 ClipPlayback, Goal, LiveSession)
 from deixis.rl.policy import load_policy
 from deixis.sim.demo_clips import pointing_clip
-from deixis import viewer
-from deixis.viewer import (KEY_BACKSPACE, KEY_DOWN, KEY_ENTER, KEY_RIGHT, KEY_SPACE, KEY_UP, ClipPlayback, Goal,
-                           LiveSession)
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +59,7 @@ def test_keys_change_goal_hand_and_pause(session):
     assert not np.array_equal(session.step(), frozen)
     session.handle_key(KEY_ENTER)
     session.step()
-    (x0, x1), (y0, y1), (z0, z1) = viewer.RANDOM_TARGET_BOX
+    (x0, x1), (y0, y1), (z0, z1) = RANDOM_TARGET_BOX
     x, y, z = session.target
     assert x0 <= x <= x1 and y0 <= y <= y1 and z0 <= z <= z1
     assert session.hand == ("left" if y > 0 else "right") and session.goal.label == "random target"
@@ -163,7 +163,7 @@ def raised_arm_data(hand="right"):
 @pytest.mark.parametrize("rule", ["forearm", "eye_fingertip"])
 def test_pointing_ray_runs_from_the_rules_tip_along_its_line_as_far_as_the_target(rule):
     from deixis.pointing import rule_points
-    from deixis.render import pointing_ray, ray_points
+    from deixis.outputs.render import pointing_ray, ray_points
 
     data, pose = raised_arm_data()
     target = np.array([-1.5, -1.0, 1.2])  # behind: far off the ray, so a wrong line would show
@@ -184,7 +184,7 @@ def test_pointing_ray_runs_from_the_rules_tip_along_its_line_as_far_as_the_targe
 def test_window_draws_the_eye_fingertip_ray_and_names_it(eye_rule_policy, monkeypatch):
     import mujoco.viewer
 
-    from deixis.render import pointing_ray
+    from deixis.outputs.render import pointing_ray
 
     monkeypatch.setenv("DISPLAY", ":0")
     windows = []

@@ -22,7 +22,8 @@ import numpy as np
 import pytest
 from screen_checks import largest_blob, need, on_ci, stop
 
-from deixis.viewer import CLIP_KEY_HELP, KEY_HELP, REALTIME_ENOUGH
+from deixis.outputs.live import CLIP_KEY_HELP, KEY_HELP
+from deixis.outputs.viewer import REALTIME_ENOUGH
 
 pytestmark = pytest.mark.slow  # a real X server and window
 
@@ -163,7 +164,7 @@ def test_view_runs_the_policy_in_a_real_window(display, synthetic_dataset, tmp_p
     assert_keeps_time(summary)
     # The first frame's camera frames the character at rest and the target (view_camera of both).
     from deixis.body import humanoid
-    from deixis.viewer import view_camera
+    from deixis.outputs.viewer import view_camera
 
     h = humanoid()
     chest = h.fk(*h.standing_root(), h.rest_pose()).body_pos[h.body("chest")]

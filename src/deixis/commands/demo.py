@@ -37,7 +37,7 @@ def write_videos(policy, out: Path, first_stage: int = 1, stages: int = len(VIDE
 
     from deixis.evaluation.single import DEFAULT_DURATION_S, default_hand, point
     from deixis.pointing import angle_label
-    from deixis.render import MotionRenderer, write_strip, write_video
+    from deixis.outputs.render import MotionRenderer, write_strip, write_video
 
     written = []
     with MotionRenderer(*size) as renderer:

@@ -20,13 +20,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from deixis.export import check_onnx_output, export_onnx, require_onnx
+    from deixis.outputs.export import check_onnx_output, export_onnx, require_onnx
     from deixis.rl.policy import load_policy
 
     require_onnx()
     check_onnx_output(args.onnx, args.force)  # before loading anything
     policy = load_policy(args.policy)
-    from deixis.export import bundle_paths
+    from deixis.outputs.export import bundle_paths
 
     model, sidecar = export_onnx(policy, args.onnx, force=args.force)
     paths = bundle_paths(model)

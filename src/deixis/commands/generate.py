@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     from deixis.evaluation.protocol import CONTROL_HZ
     from deixis.evaluation.single import default_hand, parse_duration, parse_target
     from deixis.fileio import check_output_file, check_writable_folder, claim_new
-    from deixis.generate import HOLD_MAX_S, FORMATS, Request, generate, read_targets_csv, write_all
+    from deixis.outputs.gestures import HOLD_MAX_S, FORMATS, Request, generate, read_targets_csv, write_all
     from deixis.limits import check_size
     from deixis.rl.policy import default_policy_name, load_policy
 

@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     from deixis.evaluation.protocol import control_steps
     from deixis.fileio import atomic_paths, check_output_file
     from deixis.limits import check_size
-    from deixis.render import IMAGE_SUFFIXES, VIDEO_SUFFIXES, MotionRenderer, write_strip, write_video
+    from deixis.outputs.render import IMAGE_SUFFIXES, VIDEO_SUFFIXES, MotionRenderer, write_strip, write_video
     from deixis.pointing import angle_label
     from deixis.rl.policy import default_policy_name, load_policy
 

@@ -30,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
     import time
 
     from deixis.errors import DeixisError
-    from deixis.serve import DEFAULT_TARGET, BrowserViewer, check_port_free, parse_port, require_viser
+    from deixis.outputs.serve import DEFAULT_TARGET, BrowserViewer, check_port_free, parse_port, require_viser
 
     started = time.perf_counter()
     port = parse_port(args.port)  # all the cheap checks first: one line before anything heavy is loaded

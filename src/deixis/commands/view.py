@@ -32,7 +32,8 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from deixis.errors import DeixisError
-    from deixis.viewer import ClipPlayback, Goal, LiveSession, check_display, run_window
+    from deixis.outputs.live import ClipPlayback, Goal, LiveSession
+    from deixis.outputs.viewer import check_display, run_window
 
     check_display()  # before loading anything: fail fast on a headless machine
     if args.seconds is not None and not args.seconds > 0:

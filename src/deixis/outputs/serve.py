@@ -1,7 +1,7 @@
 """The browser viewer (``deixis serve``): a policy points live, in a web page served by viser, at a target you
 drag with a gizmo.
 
-A thin shell over ``deixis.viewer.LiveSession``, like MuJoCo's window: a background thread steps the session
+A thin shell over ``deixis.outputs.live.LiveSession``, like MuJoCo's window: a background thread steps the session
 at the control rate (30 Hz) in real time and poses the character's geoms (MuJoCo's boxes, capsules and
 spheres, from ``geom_xpos``/``geom_xmat``) in the page each step. The gizmo's drag callback hands the new target
 to the running episode (``LiveSession.set_target``), which turns toward it from where it is. A policy that
@@ -29,8 +29,8 @@ import numpy as np
 from deixis.errors import DeixisError
 from deixis.evaluation.single import default_hand
 from deixis.pointing import angle_label
-from deixis.render import pointing_ray
-from deixis.viewer import Goal, LiveSession
+from deixis.outputs.render import pointing_ray
+from deixis.outputs.live import Goal, LiveSession
 
 DEFAULT_PORT = 8080
 DEFAULT_TARGET = (2.0, -0.9, 1.45)
