@@ -13,7 +13,7 @@ import pytest
 import torch
 
 from deixis.rl.amp import AMP, AMPConfig
-from deixis.rl.ppo import PPO, PPOConfig, Rollout, collect_rollout, compute_gae, final_observations
+from deixis.rl.ppo import PPO, PPOConfig, RolloutBuffer, collect_rollout, compute_gae, final_observations
 
 T, N, OBS, ACT = 4, 3, 3, 2
 
@@ -49,7 +49,7 @@ def make_rollout(ppo):
     old_logp = logp + 0.4 * torch.randn(T, N, generator=g)  # ratios on both sides of the clip range
     dones = torch.zeros(T, N, dtype=torch.bool)
     dones[1, 0] = dones[3, 2] = True
-    return Rollout(obs=obs, actions=actions, logp=old_logp, values=torch.randn(T, N, generator=g),
+    return RolloutBuffer(obs=obs, actions=actions, logp=old_logp, values=torch.randn(T, N, generator=g),
                    rewards=torch.rand(T, N, generator=g), next_values=torch.randn(T, N, generator=g), dones=dones,
                    raw_obs=np.asarray(obs.numpy(), float) * 2.0 + 1.0)
 

@@ -60,8 +60,9 @@ class PPOConfig:
 
 
 @dataclass
-class Rollout:
-    """``steps`` x ``num_envs`` transitions. ``obs`` are already normalised (with the statistics of the time)."""
+class RolloutBuffer:
+    """PPO's buffer of ``steps`` x ``num_envs`` transitions, collected for one update. ``obs`` are already
+    normalised (with the statistics of the time). Not ``evaluation.protocol.Rollout``, a recorded trajectory."""
 
     obs: torch.Tensor          # (T, N, obs)
     actions: torch.Tensor      # (T, N, act)
@@ -133,7 +134,7 @@ class PPO:
             self.obs_normalizer.update(raw_obs)
 
     # ----- learning -----------------------------------------------------------------------------
-    def update(self, rollout: Rollout) -> dict[str, float]:
+    def update(self, rollout: RolloutBuffer) -> dict[str, float]:
         """A few epochs of clipped-surrogate minibatch steps on one rollout. Returns mean losses."""
         c = self.config
         rewards = rollout.rewards * c.reward_scale
@@ -245,5 +246,5 @@ def collect_rollout(env, ppo: PPO, obs: np.ndarray, steps: int, on_step: StepHoo
     following = torch.stack([*buf["values"][1:], ppo.value(obs)])
     dones = torch.stack(buf["dones"])
     buf["next_values"] = list(torch.where(dones, torch.stack(ended_values), following))
-    rollout = Rollout(raw_obs=np.stack(buf.pop("raw_obs")), **{k: torch.stack(v) for k, v in buf.items()})
+    rollout = RolloutBuffer(raw_obs=np.stack(buf.pop("raw_obs")), **{k: torch.stack(v) for k, v in buf.items()})
     return rollout, obs
