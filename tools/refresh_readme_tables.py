@@ -44,7 +44,7 @@ def tables_iii_iv() -> tuple[str, str]:
 
 def table_v(names: list[str]) -> str:
     from deixis.evaluation.protocol import heldout_episodes
-    from deixis.evaluation.referential import evaluate_referential
+    from deixis.evaluation.referential_report import evaluate_referential
 
     dataset = default_dataset(progress=False)
     with tempfile.TemporaryDirectory() as tmp:

@@ -54,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
     from deixis.default_data import open_dataset
     from deixis.errors import DeixisError
     from deixis.evaluation.groups import MAX_PER_GROUP
-    from deixis.evaluation.referential import DEFAULT_TARGETS, evaluate_referential
+    from deixis.evaluation.referential import DEFAULT_TARGETS
+    from deixis.evaluation.referential_report import evaluate_referential
     from deixis.evaluation.runner import evaluate, row_names
     from deixis.fileio import check_writable_folder, staged_files, write_text_atomic
     from deixis.limits import check_size
