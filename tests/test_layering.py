@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import grimp
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src"
@@ -76,8 +77,10 @@ def test_the_contracts_catch_an_upward_import_and_a_cycle(tmp_path):
     assert "2 broken" in done.stdout
 
 
-def test_no_module_imports_itself_through_others():
-    assert module_cycles(grimp.build_graph("deixis", exclude_type_checking_imports=True)) == []
+@pytest.mark.parametrize("typing_too", [False, True], ids=["runtime", "with TYPE_CHECKING imports"])
+def test_no_module_imports_itself_through_others(typing_too):
+    """Not even for type hints: two modules that name each other are one module in two files."""
+    assert module_cycles(grimp.build_graph("deixis", exclude_type_checking_imports=not typing_too)) == []
 
 
 def test_a_package_init_importing_its_importer_is_a_cycle():

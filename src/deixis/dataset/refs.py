@@ -1,12 +1,14 @@
 """Movement references and named selections of them: the index's vocabulary, below both the folder that
-stores selections and ``deixis.dataset.selections``, which builds the standard ones."""
+stores selections and ``deixis.dataset.selections``, which builds the standard ones (from any
+``MovementIndex``, such as the folder's ``Dataset``, so that it need not know the folder)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 from deixis.errors import DeixisError
+from deixis.motion.clip import Movement, Target
 
 PHASES = ("full", "raise")
 
@@ -42,3 +44,15 @@ class Selection:
     def from_dict(cls, name: str, d: dict[str, Any]) -> "Selection":
         refs = [MovementRef(str(take), int(index)) for take, index in d["movements"]]
         return cls(name, refs, d.get("phase", "full"), d.get("description", ""))
+
+
+class MovementIndex(Protocol):
+    """What building selections reads of a dataset: its movements, each one's take task, annotation and target."""
+
+    def movements(self) -> list[MovementRef]: ...
+
+    def task(self, name: str) -> str: ...
+
+    def movement(self, ref: MovementRef) -> Movement: ...
+
+    def movement_target(self, ref: MovementRef) -> Target: ...

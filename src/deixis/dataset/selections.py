@@ -24,15 +24,11 @@
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from deixis.dataset.refs import MovementRef, Selection
+from deixis.dataset.refs import MovementIndex, MovementRef, Selection
 from deixis.pointing import ELEVATION_BANDS, SIDES, elevation_band, quadrant, side
-
-if TYPE_CHECKING:  # the folder calls this module (Dataset.make_standard_selections)
-    from deixis.dataset.folder import Dataset
 
 N_TEST = 12
 N_VAL = 12
@@ -58,7 +54,7 @@ def _interleave(groups: list[list], rng: np.random.Generator) -> list:
     return out
 
 
-def standard_selections(ds: "Dataset", seed: int = 0) -> dict[str, "Selection"]:
+def standard_selections(ds: MovementIndex, seed: int = 0) -> dict[str, Selection]:
     rng = np.random.default_rng(seed)
     refs = ds.movements()
     by_task: dict[str, list[MovementRef]] = defaultdict(list)
@@ -109,7 +105,7 @@ def standard_selections(ds: "Dataset", seed: int = 0) -> dict[str, "Selection"]:
     return sel
 
 
-def _sphere_selections(ds: "Dataset", sphere: list[MovementRef], train: list[MovementRef],
+def _sphere_selections(ds: MovementIndex, sphere: list[MovementRef], train: list[MovementRef],
                        seed: int) -> dict[str, Selection]:
     """test_sphere / val_sphere (3 per elevation band and side each), train_sphere and whole."""
     rng = np.random.default_rng([seed, 29])
