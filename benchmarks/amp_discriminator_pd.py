@@ -78,10 +78,6 @@ class FixedSampler:
         return self.data[rng.integers(len(self.data), size=n)]
 
 
-def noisy(x: np.ndarray, sd: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    return (x + rng.standard_normal(x.shape) * sd).astype(np.float32)
-
-
 def train_discriminator(exp, dim: int, scale: np.ndarray, ref_train: np.ndarray, sim_train: np.ndarray,
                         noise: float, iterations: int, seed: int):
     import torch
@@ -109,8 +105,10 @@ def discriminator_scores(amp, x: np.ndarray) -> np.ndarray:
 def train_linear(ref_train: np.ndarray, sim_train: np.ndarray, noise_sd: np.ndarray | None, seed: int,
                  steps: int = 500):
     """Logistic regression on standardised features, the two classes weighted equally; noise (if any) drawn
-    afresh every step."""
+    afresh every step, as the discriminator's."""
     import torch
+
+    from deixis.rl.amp import with_instance_noise
 
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
@@ -124,7 +122,7 @@ def train_linear(ref_train: np.ndarray, sim_train: np.ndarray, noise_sd: np.ndar
     lin = torch.nn.Linear(x.shape[1], 1)
     opt = torch.optim.Adam(lin.parameters(), lr=1e-2)
     for _ in range(steps):
-        xb = x if noise_sd is None else noisy(x, noise_sd, rng)
+        xb = x if noise_sd is None else with_instance_noise(x, noise_sd, rng)
         logits = lin(torch.as_tensor((xb - mean) / std, dtype=torch.float32)).squeeze(-1)
         loss = torch.nn.functional.binary_cross_entropy_with_logits(logits, y, weight=w, reduction="sum")
         opt.zero_grad()
@@ -152,6 +150,7 @@ def main() -> None:
 
     torch.set_num_threads(1)
     from deixis.experiments import load_experiment
+    from deixis.rl.amp import with_instance_noise
     from deixis.sim import AMPReferenceSampler
     from deixis.training.trainer import reference_clips
 
@@ -180,7 +179,8 @@ def main() -> None:
     for level in (0.0, noise):
         sd = (level * scale).astype(np.float32)
         eval_rng = np.random.default_rng(args.seed + 1)
-        ref_noisy, sim_noisy = noisy(ref_test, sd, eval_rng), noisy(sim_test, sd, eval_rng)
+        ref_noisy = with_instance_noise(ref_test, sd, eval_rng)
+        sim_noisy = with_instance_noise(sim_test, sd, eval_rng)
 
         amp, log = train_discriminator(exp, dim, scale, ref_train, sim_train, level, args.iterations, args.seed)
         d_ref, d_sim = discriminator_scores(amp, ref_test), discriminator_scores(amp, sim_test)

@@ -3,7 +3,7 @@ with what imitation reward, at the default physics step (1/240 s x 8), at 1/120 
 1/120 s x 4 with half of the PD damping outside the torque limits (``SimConfig.pd_unclamped_damping`` 0.5)?
 
 Each env starts at its clip's frame 0 (``init="start"``, the reference's own state) and, every control step,
-gets as action the reference's joint angles one control step ahead (``env.action_for_pose``), as
+gets as action the reference's joint angles one control step ahead (``deixis.sim.pd_tracking.track``), as
 tests/test_sim_env.py and tests/test_sim_dataset_clips.py do. An episode is "completed upright" when it runs
 to the clip's end without a fall (non-foot floor contact or pelvis below 0.55 m) or a physics blow-up.
 Clip sets (default synthetic dataset, ``deixis.default_data.default_dataset``):
@@ -35,8 +35,6 @@ import platform
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 # Physics settings compared (SimConfig fields); pd_unclamped_damping 0.5 removes the saturation chatter that
 # coarse steps suffer from (SimConfig, benchmarks/physics_candidates.py).
@@ -59,7 +57,7 @@ def clip_set(ds, name: str) -> tuple[list, list[str], dict]:
 
         record = load_policy("dm32").meta["training"]["dataset"]
         names = list(record["movements"])
-        refs = [MovementRef(n.rsplit("#", 1)[0], int(n.rsplit("#", 1)[1])) for n in names]
+        refs = [MovementRef.from_name(n) for n in names]
         phase = ds.selection("dm32").phase
         notes = {"source": "load_policy('dm32').meta['training']['dataset']['movements']", "phase": phase,
                  "record_content_hash": record.get("content_hash"),
@@ -69,58 +67,6 @@ def clip_set(ds, name: str) -> tuple[list, list[str], dict]:
     sel = ds.selection(name)
     notes = {"source": f"selection {name!r}", "phase": sel.phase}
     return ds.selection_clips(name), [f"{r.take}#{r.index}" for r in sel.refs], notes
-
-
-def track(clips: list, timestep: float, substeps: int, noise: float = 0.0, episodes: int = 1,
-          seed: int = 0, init: str = "start", **sim) -> dict:
-    """Run ``episodes`` PD-tracking episodes of every clip (all in one batch), from frame 0 (``init="start"``)
-    or from a random frame of the clip in its reference state (``init="rsi"``), to the clip's end. ``sim``: other
-    SimConfig fields (e.g. ``pd_unclamped_damping``)."""
-    from deixis.sim import PointingVecEnv, SimConfig
-
-    n_clips = len(clips)
-    n = n_clips * episodes
-    config = SimConfig(timestep=timestep, substeps=substeps, nthread=1, **sim)
-    env = PointingVecEnv(n, clips, config, autoreset=False)
-    clip_of = np.tile(np.arange(n_clips), episodes)
-    env.reset(seed=seed, options={"clip": clip_of, "init": init})
-    start_time = env.ref_time.copy()
-    survived = np.zeros(n)  # s of the clip each episode ran before it ended
-    rng = np.random.default_rng(seed)
-    alive = np.ones(n, dtype=bool)
-    fell = np.zeros(n, dtype=bool)
-    blown = np.zeros(n, dtype=bool)
-    imitation, velocity_term, joint_speed_sq = [], [], []
-    for _ in range(10_000):
-        action = env.reference_tracking_action()
-        if noise:
-            action = action + noise * rng.standard_normal(action.shape)
-        *_, terminated, truncated, info = env.step(action)
-        imitation.append(np.where(alive, info["reward_imitation"], np.nan))
-        velocity_term.append(np.where(alive, info["reward_velocity"], np.nan))
-        joint_speed_sq.append(np.where(alive[:, None], env.physics.qvel[:, 6:] ** 2, np.nan))
-        fell |= alive & info["fell"]
-        blown |= alive & info["physics_failure"]
-        ended = alive & (terminated | truncated)
-        survived[ended] = env.ref_time[ended] - start_time[ended]
-        alive &= ~ended
-        if not alive.any():
-            break
-    env.close()
-    per_episode = np.nanmean(np.array(imitation), axis=0)  # mean imitation reward over each episode's steps
-    per_clip = per_episode.reshape(episodes, n_clips).mean(0)
-    failed = fell | blown
-    return {"episodes": int(n), "fell": int(fell.sum()), "physics_failures": int(blown.sum()),
-            "completed": int((~failed).sum()), "fall_fraction": round(float(failed.mean()), 4),
-            "mean_episode_s": round(float(survived.mean()), 3),
-            "mean_time_to_fall_s": round(float(survived[failed].mean()), 3) if failed.any() else None,
-            "mean_imitation": round(float(per_clip.mean()), 4), "min_imitation": round(float(per_clip.min()), 4),
-            # The imitation reward's joint-velocity term and the RMS joint speed (rad/s) over the steps run:
-            # torque-saturation chatter shows in both.
-            "mean_velocity_term": round(float(np.nanmean(velocity_term)), 4),
-            "joint_speed_rms": round(float(np.sqrt(np.nanmean(joint_speed_sq))), 3),
-            "failed_clip_index": sorted({int(i) for i in clip_of[failed]}),
-            "per_clip_imitation": [round(float(v), 4) for v in per_clip]}
 
 
 def main() -> None:
@@ -138,6 +84,8 @@ def main() -> None:
 
     torch.set_num_threads(1)
     from deixis.default_data import default_dataset
+    from deixis.sim import SimConfig
+    from deixis.sim.pd_tracking import track
 
     ds = default_dataset(progress=False)
     start = time.perf_counter()
@@ -146,11 +94,12 @@ def main() -> None:
         clips, names, notes = clip_set(ds, name)
         sets[name] = {"movements": names, **notes}
         for label, physics in PHYSICS.items():
-            r = track(clips, **physics)
+            r = track(clips, SimConfig(nthread=1, **physics))
             r["failed_movements"] = [names[i] for i in r.pop("failed_clip_index")]
             rows.append({"set": name, "physics": label, "noise": 0.0, "init": "start", "clips": len(clips), **r})
             for init in ("start", "rsi") if args.noise else ():
-                r = track(clips, **physics, noise=args.noise, episodes=args.episodes, seed=args.seed, init=init)
+                r = track(clips, SimConfig(nthread=1, **physics), noise=args.noise, episodes=args.episodes,
+                          seed=args.seed, init=init)
                 r["failed_movements"] = [names[i] for i in r.pop("failed_clip_index")]
                 rows.append({"set": name, "physics": label, "noise": args.noise, "init": init,
                              "clips": len(clips), **r})

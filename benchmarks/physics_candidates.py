@@ -14,7 +14,7 @@ and two toe spheres per foot instead of the box: 3 contact points instead of 4).
   interleaved repeats, and the ratio to the default; the share of it spent in the batched physics call;
 - MuJoCo under that workload (one MjData, its stage timers, which inflate absolute times): the share of an
   mj_step in the constraint solver and in the position stages, contacts and Newton iterations per mj_step;
-- quality (``pd_tracking.track`` on the 32 dm32-bundled movements): clean PD tracking from frame 0 (episodes
+- quality (``deixis.sim.pd_tracking.track`` on the 32 dm32-bundled movements): clean PD tracking from frame 0 (episodes
   completed upright, mean imitation reward r_I); noisy tracking from RSI starts, 8 episodes per clip, at std
   0.05 (seeds 0-2) and 0.2 (seed 0): the fraction that falls before the clip's end, r_I, its joint-velocity
   term, and the RMS joint speed (torque-saturation chatter raises both);
@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib.util
 import json
 import os
 import statistics
@@ -235,27 +234,23 @@ def wild_actions(candidate: Candidate) -> dict:
     return {"physics_failures": int(env.physics_failures), "max_abs_qvel": round(fastest, 1)}
 
 
-def quality(candidate: Candidate, clips: list, pdt, seeds: list[int]) -> dict:
-    sim = {"timestep": 1.0 / 240.0, "substeps": 8, **candidate.sim}
+def quality(candidate: Candidate, clips: list, seeds: list[int]) -> dict:
+    from deixis.sim import SimConfig
+    from deixis.sim.pd_tracking import track
+
+    config = SimConfig(**{"timestep": 1.0 / 240.0, "substeps": 8, "nthread": 1, **candidate.sim})
     keep = ("completed", "episodes", "fall_fraction", "mean_imitation", "min_imitation", "mean_velocity_term",
             "joint_speed_rms", "physics_failures")
     with model_builder(candidate):
-        clean = pdt.track(clips, **sim)
+        clean = track(clips, config)
         runs = {"clean": {k: clean[k] for k in keep}}
         for noise, noise_seeds in ((0.05, seeds), (0.2, seeds[:1])):
-            rows = [pdt.track(clips, **sim, noise=noise, episodes=8, seed=s, init="rsi") for s in noise_seeds]
+            rows = [track(clips, config, noise=noise, episodes=8, seed=s, init="rsi") for s in noise_seeds]
             runs[f"noise {noise} rsi"] = {
                 "seeds": noise_seeds,
                 **{k: round(float(np.mean([r[k] for r in rows])), 4) for k in keep},
                 "fall_fraction_per_seed": [r["fall_fraction"] for r in rows]}
     return runs
-
-
-def _load_pd_tracking():
-    spec = importlib.util.spec_from_file_location("pd_tracking", ROOT / "benchmarks" / "pd_tracking.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -269,15 +264,18 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     torch.set_num_threads(1)
+    from deixis.dataset import MovementRef
     from deixis.default_data import default_dataset
     from deixis.provenance import environment_record
+    from deixis.rl.policy import load_policy
 
     candidates = [c for i, c in enumerate(CANDIDATES)
                   if i == 0 or not args.only or any(c.label.startswith(o) for o in args.only)]
-    pdt = _load_pd_tracking()
     ds = default_dataset(progress=False)
     test_clips = ds.selection_clips("test")
-    dm32_clips, _, _ = pdt.clip_set(ds, "dm32-bundled")
+    dm32_phase = ds.selection("dm32").phase  # the bundled DM-32's 32 movements, as pd_tracking.py's dm32-bundled
+    dm32_clips = [ds.movement_clip(MovementRef.from_name(n), phase=dm32_phase)
+                  for n in load_policy("dm32").meta["training"]["dataset"]["movements"]]
     seeds = [0] if args.quick else [0, 1, 2]
     start, load_before = time.perf_counter(), os.getloadavg()[0]
     speed = measure_speed(candidates, test_clips, 3 if args.quick else 7)
@@ -285,7 +283,7 @@ def main(argv: list[str] | None = None) -> int:
     for c in candidates:
         row = {"label": c.label, "sim": c.sim, "model_edit": c.edit.__name__.lstrip("_") if c.edit else None,
                "note": c.note, "speed": speed.get(c.label), "mujoco": mujoco_stages(c, test_clips),
-               "quality": quality(c, dm32_clips, pdt, seeds), "wild_actions": wild_actions(c)}
+               "quality": quality(c, dm32_clips, seeds), "wild_actions": wild_actions(c)}
         rows.append(row)
         print(_line(row), flush=True)
     meta = {"environment": environment_record(), "seconds": round(time.perf_counter() - start, 1),

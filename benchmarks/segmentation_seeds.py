@@ -25,18 +25,6 @@ DEFAULT_SEEDS = "0-9,11"
 TOLERANCE_S = 0.1
 
 
-def parse_seeds(text: str) -> list[int]:
-    """'0-9,11' -> [0, 1, ..., 9, 11]."""
-    seeds: list[int] = []
-    for part in text.split(","):
-        part = part.strip()
-        if not part:
-            continue
-        lo, _, hi = part.partition("-")
-        seeds += list(range(int(lo), int(hi) + 1)) if hi else [int(lo)]
-    return seeds
-
-
 def dataset_for(seed: int, data: Path):
     """The synthetic dataset of ``seed`` in ``data``/seedS: reused when this generator version wrote it."""
     from deixis.default_data import open_dataset
@@ -79,6 +67,7 @@ def main() -> None:
 
     from deixis.analysis.report import analyze_dataset
     from deixis.analysis.validate import BOUNDARIES, compare_with_ground_truth
+    from deixis.multirun import parse_seeds
     from deixis.synth import GENERATOR_VERSION
 
     seeds = parse_seeds(args.seeds)

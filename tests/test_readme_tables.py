@@ -1,6 +1,6 @@
 """The README's result tables are what their commands print: Tables I-II (`deixis analyze` of the default
 dataset), Tables III-IV (`deixis evaluate` of the bundled policies on the synthetic test split), Table V
-(`deixis evaluate ... --referential`) and the table of bundled policies (`benchmarks/training_table.py`). `tools/refresh_readme_tables.py` regenerates them.
+(`deixis evaluate ... --referential`) and the table of bundled policies (`tools/training_table.py`). `tools/refresh_readme_tables.py` regenerates them.
 
 The tables are made from the default dataset, the shipped copy (``default_dataset()``), as the commands make them:
 the generator's own output differs in its last bits between CPU types and MuJoCo versions, and a rollout
@@ -105,9 +105,9 @@ def test_table_v_is_what_deixis_evaluate_referential_prints(shipped):
 
 @pytest.mark.pinned  # fast (seconds): runs first, with tests/test_pinned_formulas.py
 def test_training_table_is_what_its_script_prints(tmp_path, capsys, shipped):
-    script = load_script("benchmarks/training_table.py")
+    script = load_script("tools/training_table.py")
     assert script.main(["--out", str(tmp_path / "t.json")]) == 0
-    machine, expected = block_for(".venv/bin/python benchmarks/training_table.py")
+    machine, expected = block_for(".venv/bin/python tools/training_table.py")
     assert_same_table(capsys.readouterr().out, machine, expected)
 
 

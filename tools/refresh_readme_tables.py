@@ -3,7 +3,7 @@ running what each block names, on this machine, and writing its output in place 
 
 - ``deixis evaluate NAMES...``: Tables III-IV, the ``tables.md`` of evaluating those bundled policies on the
   default dataset's test split (the block's command is rewritten to name every bundled policy);
-- ``benchmarks/training_table.py``: the table of bundled policies;
+- ``tools/training_table.py``: the table of bundled policies;
 - ``deixis analyze``: Tables I-II of the default dataset, as the command prints them;
 - ``deixis evaluate NAMES... --referential``: Table V, the ``referential.md`` of those policies (as named).
 
@@ -15,7 +15,6 @@ Run from the repository root after bundling or retraining a policy: ``.venv/bin/
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import io
 import re
 import tempfile
@@ -68,9 +67,8 @@ def tables_i_ii() -> str:
 
 
 def training_table() -> str:
-    spec = importlib.util.spec_from_file_location("training_table", ROOT / "benchmarks" / "training_table.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    import training_table as module  # tools/, this script's folder, is on sys.path when it runs
+
     out = io.StringIO()
     with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(out):
         module.main(["--out", str(Path(tmp) / "t.json")])
@@ -83,7 +81,7 @@ def block_kind(command: str) -> str | None:
         return "referential" if "--referential" in command else "evaluate"
     if command.startswith("deixis analyze"):
         return "analyze"
-    if command.startswith(".venv/bin/python benchmarks/training_table.py"):
+    if command.startswith(".venv/bin/python tools/training_table.py"):
         return "training"
     return None
 
@@ -108,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
             command, body = tables_iii_iv()
         elif command.startswith("deixis analyze"):
             body = tables_i_ii()
-        elif command.startswith(".venv/bin/python benchmarks/training_table.py"):
+        elif command.startswith(".venv/bin/python tools/training_table.py"):
             body = training_table()
         else:
             return m[0]

@@ -20,6 +20,12 @@ class MovementRef:
     take: str
     index: int
 
+    @classmethod
+    def from_name(cls, name: str) -> "MovementRef":
+        """The movement a training record names as ``"take#index"``."""
+        take, index = name.rsplit("#", 1)
+        return cls(take, int(index))
+
 
 @dataclass
 class Selection:

@@ -91,6 +91,11 @@ class ReplayBuffer:
         self.next, self.count = int(state["next"]), int(state["count"])
 
 
+def with_instance_noise(features: np.ndarray, sd: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """``features`` plus Gaussian instance noise of ``sd`` per feature, as float32: what the discriminator trains on."""
+    return (features + rng.standard_normal(features.shape) * sd).astype(np.float32)
+
+
 class AMP:
     """Discriminator, its input normaliser, optimiser and replay buffer."""
 
@@ -158,7 +163,7 @@ class AMP:
     def _noisy(self, features: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         if not self.config.input_noise:
             return features
-        return (features + rng.standard_normal(features.shape) * self.noise_sd).astype(np.float32)
+        return with_instance_noise(features, self.noise_sd, rng)
 
     def state_dict(self) -> dict:
         return {"discriminator": self.discriminator.state_dict(), "optimizer": self.optimizer.state_dict(),

@@ -2,7 +2,7 @@
 left-handed, metres, irregular ~90 Hz frame times; right arm, both shoulders and an HMD; each trial ends on
 the hold) with their targets.csv in the same frame, plus one BVH take in Mixamo's rig convention.
 
-    .venv/bin/python benchmarks/make_vr_trials.py --out examples/vr [--trials 12] [--seed 0]
+    .venv/bin/python tools/make_vr_trials.py --out examples/vr [--trials 12] [--seed 0]
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 (``src/deixis/policies/<name>.json``) and training record, plus a baseline row that stands still (action 0,
 the rest pose) measured now by the same check the trainer ran, on the same clips and held-out split.
 
-    .venv/bin/python benchmarks/training_table.py [--out benchmarks/results/training_table.json]
+    .venv/bin/python tools/training_table.py [--out benchmarks/results/training_table.json]
 
 Prints the Markdown table (the README's "Trained policies (bundled)" table is this output, verbatim) and writes
 the numbers as JSON. About 20 s: only the baseline row is simulated.
@@ -77,7 +77,7 @@ def baseline() -> dict:
     like = load_policy(BASELINE_OF)
     record = like.meta["training"]
     ds = default_dataset(progress=False)
-    refs = [MovementRef(m.split("#")[0], int(m.split("#")[1])) for m in record["dataset"]["movements"]]
+    refs = [MovementRef.from_name(m) for m in record["dataset"]["movements"]]
     clips = [ds.movement_clip(ref, phase="full") for ref in refs]
     exp = Experiment.from_dict(record["config"])
     heldout = ds.selection_clips(record["eval_split"])
