@@ -24,6 +24,7 @@ from deixis.evaluation.training_check import evaluate_policy
 from deixis.experiments import Experiment
 from deixis.fileio import write_text_atomic
 from deixis.rl.policy import bundled_policies, bundled_summary_file, load_policy
+from deixis.sim.config import SimConfig
 
 ORDER = ("anywhere", "context", "dm32", "amp-fr", "dm16-wr", "dm16", "dm4")
 HEADER = ("| config | settings | samples | training time | r_I (clips) | r_G (clips) | falls (clips) | held-out split "
@@ -47,15 +48,15 @@ class StandStill:
 
 
 def settings(config: dict) -> str:
-    sim, ppo = config["sim"], config["ppo"]
-    reward = "style" if sim["mode"] == "amp" else "imitation"
-    if sim["w_task"] > 0:
-        reward += " + pointing" + ("" if sim.get("pointing_rule", "forearm") == "forearm" else " (eye-fingertip)")
-    if sim.get("w_precision", 0) > 0:
+    sim, ppo = SimConfig.from_stored(config["sim"]), config["ppo"]
+    reward = "style" if sim.mode == "amp" else "imitation"
+    if sim.w_task > 0:
+        reward += " + pointing" + ("" if sim.pointing_rule == "forearm" else " (eye-fingertip)")
+    if sim.w_precision > 0:
         reward += " + precision"
-    if sim.get("w_legibility", 0) > 0:
+    if sim.w_legibility > 0:
         reward += " + legibility"
-    if sim.get("w_tracking", 0) > 0:
+    if sim.mode == "amp" and sim.tracking_weight > 0:
         reward += " + tracking"
     return f"{reward}; std {ppo['init_std']:g}, Adam {ppo['learning_rate']:g}".replace("0.0001", "1e-4").replace(
         "0.0003", "3e-4")
@@ -79,7 +80,7 @@ def baseline() -> dict:
     ds = default_dataset(progress=False)
     refs = [MovementRef(m.split("#")[0], int(m.split("#")[1])) for m in record["dataset"]["movements"]]
     clips = [ds.movement_clip(ref, phase="full") for ref in refs]
-    exp = Experiment.from_dict(record["config"])
+    exp = Experiment.from_dict(record["config"], note_old_keys=False)
     heldout = ds.selection_clips(record["eval_split"])
     return {**evaluate_policy(StandStill(like), clips, exp, exp.train.eval_episodes, heldout),
             "heldout_split": record["eval_split"]}

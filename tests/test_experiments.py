@@ -2,18 +2,23 @@
 
 import json
 import re
+import warnings
 from pathlib import Path
 
 import pytest
 import yaml
 
-from deixis.errors import DeixisError
+from deixis.errors import DeixisError, DeprecatedKeyWarning
+from deixis.evaluation import protocol
+from deixis.sim.config import CONTROL_HZ
 from deixis.experiments import ALIASES, Experiment, experiment_names, load_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
 ABLATIONS = ROOT / "configs" / "ablations"
 PACKAGE = ROOT / "src" / "deixis" / "experiments"
-# Every experiment's resolved config as it was before the files gained base: keys (generated once from main).
+# Every experiment's resolved config as it was before the files gained base: keys (generated once from main), in
+# that day's flat format with its old key names: each is read as a stored config is (Experiment.from_dict, old
+# names silently renamed), and the file must resolve to the same experiment.
 SNAPSHOT = json.loads((Path(__file__).parent / "experiments_resolved.json").read_text())
 SECTIONS = ("data", "sim", "ppo", "amp", "train")
 
@@ -22,16 +27,45 @@ def resolved(exp: Experiment) -> dict:
     return json.loads(json.dumps(exp.to_dict()))  # tuples as lists, as in the snapshot
 
 
+def as_before(config: dict) -> dict:
+    """The snapshot's config as today's experiment (its old key names read as a policy file's are)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a stored config is renamed silently
+        return resolved(Experiment.from_dict(config, "snapshot", note_old_keys=False))
+
+
 def test_every_bundled_experiment_resolves_exactly_as_before():
     assert sorted(SNAPSHOT["bundled"]) == experiment_names()
     for name, config in SNAPSHOT["bundled"].items():
-        assert resolved(load_experiment(name)) == config, name
+        assert resolved(load_experiment(name)) == as_before(config), name
 
 
 def test_every_ablation_resolves_exactly_as_before():
     assert sorted(p.stem for p in ABLATIONS.glob("*.yaml")) == sorted(SNAPSHOT["ablations"])
     for name, config in SNAPSHOT["ablations"].items():
-        assert resolved(load_experiment(ABLATIONS / f"{name}.yaml")) == config, name
+        assert resolved(load_experiment(ABLATIONS / f"{name}.yaml")) == as_before(config), name
+
+
+def test_the_snapshots_old_reward_keys_mean_what_they_meant():
+    """w_imitation weighed the style reward in amp mode and DeepMimic's imitation reward in deepmimic mode."""
+    amp, dm = as_before(SNAPSHOT["bundled"]["amp-fr"])["sim"], as_before(SNAPSHOT["bundled"]["dm16-wr"])["sim"]
+    old_amp, old_dm = SNAPSHOT["bundled"]["amp-fr"]["sim"], SNAPSHOT["bundled"]["dm16-wr"]["sim"]
+    assert (amp["w_style"], amp["w_tracking"]) == (old_amp["w_imitation"], old_amp["w_tracking"]) == (0.5, 0.0)
+    assert dm["w_tracking"] == old_dm["w_imitation"] == 0.7
+    assert {k: v for k, v in amp.items() if k not in ("w_style", "w_tracking")} == {
+        k: v for k, v in old_amp.items() if k not in ("w_imitation", "w_tracking")}
+
+
+def test_an_old_key_in_a_yaml_file_is_read_with_one_note_naming_the_new_one(tmp_path):
+    (tmp_path / "old.yaml").write_text("base: amp-fr\nsim:\n  w_imitation: 0.4\n")  # over a base that has w_style
+    (tmp_path / "dm.yaml").write_text("base: dm32\nsim:\n  w_imitation: 0.6\n")
+    with pytest.warns(DeprecatedKeyWarning) as notes:
+        old, dm = load_experiment(tmp_path / "old.yaml"), load_experiment(tmp_path / "dm.yaml")
+    assert [str(n.message) for n in notes] == [
+        f"{tmp_path / 'old.yaml'}: sim.w_imitation is read as sim.w_style; rename it (the old key is deprecated)",
+        f"{tmp_path / 'dm.yaml'}: sim.w_imitation is read as sim.w_tracking; rename it (the old key is deprecated)"]
+    assert old.sim == load_experiment("amp-fr").sim.with_updates(w_style=0.4)
+    assert dm.sim == load_experiment("dm32").sim.with_updates(w_tracking=0.6)
 
 
 @pytest.mark.parametrize("path", sorted(ABLATIONS.glob("*.yaml")) + sorted(PACKAGE.glob("*.yaml")),
@@ -95,10 +129,10 @@ def test_bundled_experiments_match_the_paper():
         exp = load_experiment(name)
         assert exp.sim.mode == "deepmimic" and exp.sim.w_task == 0.0 and exp.data.selection == clips
     wr = load_experiment("dm16-wr")
-    assert (wr.sim.w_imitation, wr.sim.w_task, wr.data.selection) == (0.7, 0.3, "dm16")
+    assert (wr.sim.w_tracking, wr.sim.w_task, wr.data.selection) == (0.7, 0.3, "dm16")
     amp = load_experiment("amp_fr")  # underscore spelling works too
     assert amp.name == "amp-fr"
-    assert amp.uses_amp and (amp.sim.w_imitation, amp.sim.w_task) == (0.5, 0.5) and amp.data.selection == "amp_fr"
+    assert amp.uses_amp and (amp.sim.w_style, amp.sim.w_task, amp.sim.tracking_weight) == (0.5, 0.5, 0.0) and amp.data.selection == "amp_fr"
     assert amp.amp.hidden == [1024, 512] and amp.amp.gradient_penalty == 10.0
     dm32 = load_experiment("dm32")
     assert dm32.ppo.actor_hidden == [512, 256] and dm32.ppo.activation == "elu"
@@ -106,8 +140,10 @@ def test_bundled_experiments_match_the_paper():
     for name in ("dm4", "dm16", "dm32", "dm16-wr"):
         ppo = load_experiment(name).ppo
         assert ppo.learning_rate == 1e-4 and ppo.init_std == 0.2 and not ppo.learn_std and ppo.desired_kl is None
-    # Every experiment runs on the default physics: 1/240 s steps, 8 per 30 Hz control step.
-    assert all(load_experiment(n).sim.control_dt == pytest.approx(1 / 30) for n in experiment_names())
+    # Every experiment runs on the default physics: 1/240 s steps, 8 per control step, at the one control rate
+    # that evaluation, generated motion and exports read (deixis.sim.config.CONTROL_HZ).
+    assert CONTROL_HZ == 30.0 and protocol.CONTROL_HZ is CONTROL_HZ
+    assert all(load_experiment(n).sim.control_dt == 1 / CONTROL_HZ for n in experiment_names())
     assert dm32.sim.timestep == pytest.approx(1 / 240) and dm32.sim.substeps == 8
     assert dm32.train.num_envs == 64 and dm32.train.total_samples == 3_000_000
 
@@ -151,7 +187,7 @@ def test_the_context_experiment_trains_among_distractors_from_rest_over_the_fron
     assert exp.uses_amp and exp.data.selection == "amp_fr" and sim.pointing_rule == "forearm"
     assert sim.context_objects == 4 and sim.context_viewpoint == "facing"
     assert (sim.target_source, sim.rsi_probability, sim.hand) == ("space", 0.5, "side")
-    assert (sim.w_imitation, sim.w_task, sim.w_legibility) == (0.5, 0.25, 0.25)
+    assert (sim.w_style, sim.w_task, sim.w_legibility) == (0.5, 0.25, 0.25)
     assert sim.w_tracking == 0.25  # DeepMimic's imitation reward on the clips' own targets (docs/design.md D29)
 
 
@@ -164,3 +200,19 @@ def test_train_help_names_every_bundled_experiment_and_alias(capsys):
     for name in [*experiment_names(), *ALIASES]:
         assert name in text
     assert "configs/ablations" in text
+
+
+def test_the_cli_prints_an_old_keys_note_in_one_line(tmp_path):
+    import subprocess
+    import sys
+
+    from contract import src_env
+
+    (tmp_path / "old.yaml").write_text("base: amp-fr\nsim:\n  w_imitation: 0.4\ntrain:\n  num_envs: 0\n")
+    done = subprocess.run([sys.executable, "-m", "deixis.cli", "train", str(tmp_path / "old.yaml"), "--out",
+                           str(tmp_path / "run")], env=src_env(), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and not (tmp_path / "run").exists()
+    assert done.stderr.splitlines() == [
+        f"deixis: warning: {tmp_path / 'old.yaml'}: sim.w_imitation is read as sim.w_style; rename it (the old key "
+        "is deprecated)",
+        f"deixis: error: {tmp_path / 'old.yaml'}: train.num_envs must be a whole number >= 1, got 0"]

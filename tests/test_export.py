@@ -59,7 +59,7 @@ def test_sidecar_describes_observation_and_action_mapping(tmp_path):
     actions = np.random.default_rng(1).uniform(-1.2, 1.2, size=(50, 28))
     rest, half, lo, hi, m = (np.array([j[k] for j in joints]) for k in ("rest", "half_width", "lo", "hi", "margin"))
     mine = np.clip(rest + np.clip(actions, -1, 1) * half, lo - m, hi + m)
-    amap = ActionMap(SimConfig.from_dict(policy.sim_config).action_widen)
+    amap = ActionMap(SimConfig.from_stored(policy.sim_config).action_widen)
     np.testing.assert_allclose(mine, amap.to_targets(actions), atol=1e-12)
     assert info["policy"]["experiment"] == "amp-fr" and info["policy"]["samples"] == policy.meta["samples"]
     assert info["policy"]["training"]["command"].startswith("deixis train amp-fr")
@@ -202,7 +202,7 @@ def test_the_bundles_mjcf_is_the_trained_physics(anywhere_bundle, tmp_path):
 
     policy, _, sidecar = anywhere_bundle
     info = json.loads(sidecar.read_text())
-    config = SimConfig.from_dict(policy.sim_config)
+    config = SimConfig.from_stored(policy.sim_config)
     written = mujoco.MjModel.from_xml_path(str(sidecar.parent / info["bundle"]["mjcf"]))
     for fraction in (config.pd_unclamped_damping, 0.4):  # the policy's own, and a share of damping moved
         case = dataclasses.replace(config, pd_unclamped_damping=fraction)

@@ -24,6 +24,7 @@ from deixis.rl.amp import style_reward
 from deixis.rl.ppo import compute_gae
 from deixis.sim import rewards as rw
 from deixis.sim.config import SimConfig
+from deixis.sim.reward_terms import reward_terms, total, weighted_terms
 
 pytestmark = pytest.mark.pinned
 
@@ -167,11 +168,11 @@ def test_reward_scales_and_weights_are_deepmimics():
     carry these in their files, so their rows move only if retrained): r = 0.7 r_I + 0.3 r_G, r_I's weights
     0.65 / 0.1 / 0.15 / 0.1 and scales 2 / 0.1 / 40 / 10 (the DeepMimic paper's)."""
     c = SimConfig()
-    got = {k: getattr(c, k) for k in ("w_imitation", "w_task", "pose_weight", "velocity_weight",
+    got = {k: getattr(c, k) for k in ("tracking_weight", "w_task", "pose_weight", "velocity_weight",
                                       "end_effector_weight", "com_weight", "pose_scale", "velocity_scale",
                                       "end_effector_scale", "com_scale", "pointing_variant", "pointing_rule",
                                       "w_precision", "precision_sd_deg")}
-    assert got == {"w_imitation": 0.7, "w_task": 0.3, "pose_weight": 0.65, "velocity_weight": 0.1,
+    assert got == {"tracking_weight": 0.7, "w_task": 0.3, "pose_weight": 0.65, "velocity_weight": 0.1,
                    "end_effector_weight": 0.15, "com_weight": 0.1, "pose_scale": 2.0, "velocity_scale": 0.1,
                    "end_effector_scale": 40.0, "com_scale": 10.0, "pointing_variant": "paper",
                    "pointing_rule": "forearm", "w_precision": 0.0, "precision_sd_deg": 10.0}
@@ -193,7 +194,10 @@ def test_the_imitation_terms_are_gaussians_of_their_errors():
     assert rw.end_effector_reward(ee_sim, ee, 40.0)[0] == pytest.approx(np.exp(-0.4), rel=1e-12)
     com = np.array([[0.1, 0.0, 0.9]])
     assert rw.com_reward(com + [0.1, 0.0, 0.2], com, 10.0)[0] == pytest.approx(np.exp(-0.5))
-    assert rw.combined_reward(np.array([0.5]), np.array([0.2]), 0.7, 0.3)[0] == pytest.approx(0.41)
+    terms = reward_terms(SimConfig())  # paper eq. 1: r = w_I r_I + w_G r_G
+    shares = weighted_terms(terms, {"reward_imitation": np.array([0.5]), "reward_pointing": np.array([0.2])},
+                            {"onset": 1.0})
+    assert total(shares, 1)[0] == pytest.approx(0.41)
     assert rw.precision_reward(np.radians(10.0), 10.0) == pytest.approx(np.exp(-0.5), rel=1e-12)
 
 

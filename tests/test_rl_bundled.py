@@ -27,3 +27,23 @@ def test_bundled_policy_loads_and_points_from_rest(name, episodes):
                              np.array([e.duration for e in episodes]), np.full(len(episodes), 45))
     gain = np.nanmax(roll.rewards, axis=1) - roll.rewards[:, 0]  # 1.5 s from rest
     assert not roll.fell.any() and gain.min() > 0.03 and gain.mean() > 0.1, gain
+
+
+@pytest.mark.parametrize("name", bundled_policies())
+def test_a_bundled_policys_old_reward_keys_load_silently_as_their_new_names(name):
+    """The files embed the config they trained with, under the key names of their day (w_imitation): it is read
+    without a note (nobody can edit a policy file) and means what it meant."""
+    import warnings
+
+    from deixis.sim.config import SimConfig
+
+    stored = load_policy(name).sim_config
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        config = SimConfig.from_stored(stored)
+    weight = stored.get("w_imitation", 0.7)  # the day's default where the file left it out
+    if stored["mode"] == "amp":
+        assert (config.w_style, config.tracking_weight) == (weight, stored.get("w_tracking", 0.0))
+    else:
+        assert config.tracking_weight == weight
+    assert config.w_task == stored["w_task"]

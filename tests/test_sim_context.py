@@ -43,6 +43,9 @@ INFO_KEYS = ["_final_obs", "body_pos", "episode_length", "episode_return", "fell
              "has_reference", "phase", "physics_failure", "physics_failures", "pointing_angle", "reward_com",
              "reward_end_effector", "reward_imitation", "reward_pointing", "reward_pose", "reward_velocity",
              "target", "target_present", "time"]
+# Each paid term's weighted share of the reward (deixis.sim.reward_terms): amp's tracking weight is 0 by default.
+SHARES = {"deepmimic": ["reward_share_tracking", "reward_share_task"], "amp": ["reward_share_task", "amp_obs"],
+          "task": ["reward_share_task"]}
 
 
 @pytest.mark.parametrize("mode", sorted(BEFORE))
@@ -58,7 +61,7 @@ def test_default_env_observations_rewards_and_layout_are_as_before(clips, mode):
     assert obs.shape == (3, dim) and env.single_observation_space.shape == (dim,)
     assert "context" not in env.layout and list(env.layout)[-2:] == ["target", "hand"]
     assert env.layout["hand"].stop == dim
-    assert sorted(info) == sorted(INFO_KEYS + ["amp_obs"] if mode == "amp" else INFO_KEYS)
+    assert sorted(info) == sorted(INFO_KEYS + SHARES[mode])
     assert "reward_legibility" not in info and "context_objects" not in info
     np.testing.assert_allclose(obs[0, [0, 5, 50, 150, -5, -4, -3]], obs_last, atol=2e-5)
     np.testing.assert_allclose(reward, reward_last, atol=2e-5)

@@ -256,3 +256,26 @@ def test_task_and_amp_mode_rewards(clips):
     env.reset(seed=0)
     _, reward, _, _, info = env.step(np.zeros((3, 28)))
     assert np.allclose(reward, 0.5 * info["reward_pointing"]) and np.allclose(info["reward_imitation"], 0.0)
+
+
+@pytest.mark.parametrize("mode", ["deepmimic", "amp"])
+def test_the_reward_is_the_sum_of_its_named_terms_shares(clips, mode):
+    """Every term of deixis.sim.reward_terms is paid and logged as its weight times its gated value; in amp mode
+    the style term is listed (its weight and name) but left to the trainer."""
+    from deixis.sim.reward_terms import reward_terms
+
+    config = SimConfig(mode=mode, w_task=0.4, w_precision=0.2, w_tracking=0.3, context_objects=2,
+                       w_legibility=0.1, task_onset_s=0.1, rsi_probability=0.0)
+    names = [t.name for t in reward_terms(config)]
+    assert names == ["tracking", "task", "precision", "legibility"] + (["style"] if mode == "amp" else [])
+    env = PointingVecEnv(4, clips, config)
+    env.reset(seed=2, options={"clip": [0, 1, 0, 1], "init": "start"})
+    for step in range(6):
+        _, reward, _, _, info = env.step(env.reference_tracking_action())
+    paid = 1.0  # 0.2 s in: past the onset
+    expected = {"tracking": 0.3 * info["reward_imitation"], "task": 0.4 * paid * info["reward_pointing"],
+                "precision": 0.2 * paid * info["reward_precision"], "legibility": 0.1 * paid * info["reward_legibility"]}
+    for name, share in expected.items():
+        np.testing.assert_array_equal(info[f"reward_share_{name}"], share)
+    assert "reward_share_style" not in info and info["reward_imitation"].min() > 0
+    np.testing.assert_array_equal(reward, sum(expected.values()).astype(np.float32))

@@ -53,10 +53,9 @@ def test_velocity_end_effector_com_rewards_hand_computed():
     assert rw.com_reward(np.zeros(3), np.array([0.0, 0.0, 0.2]), 10.0) == pytest.approx(np.exp(-0.4))
 
 
-def test_weighted_and_combined_rewards():
+def test_weighted_rewards():
     terms = {"a": np.array([1.0]), "b": np.array([0.5])}
     assert rw.weighted_sum(terms, {"a": 0.65, "b": 0.1})[0] == pytest.approx(0.7)
-    assert rw.combined_reward(np.array([1.0]), np.array([0.5]), 0.7, 0.3)[0] == pytest.approx(0.85)
 
 
 def _pointer(tips, eye=(0.0, 0.0, 0.6)):

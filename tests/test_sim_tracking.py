@@ -69,7 +69,7 @@ def test_a_new_goal_mid_episode_ends_the_tracking(clips):
 @pytest.mark.parametrize("sim, message", [
     ({"w_tracking": -0.1}, "sim.w_tracking must be"),
     ({"w_tracking": "some"}, "sim.w_tracking"),
-    ({"w_tracking": 0.2, "mode": "deepmimic"}, "sim.w_tracking = 0.2 belongs to sim.mode amp"),
+    ({"mode": "amp", "w_imitation": 0.5, "w_style": 0.5}, "sim.w_imitation and sim.w_style are both given"),
 ])
 def test_bad_tracking_weights_are_refused_in_one_line(sim, message):
     with pytest.raises(DeixisError, match=re.escape(message)) as err:

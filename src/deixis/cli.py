@@ -12,7 +12,7 @@ import threading
 import warnings
 
 from deixis import __version__, commands
-from deixis.errors import DeixisError, GuessWarning
+from deixis.errors import DeixisError, DeprecatedKeyWarning, GuessWarning
 
 
 #: The longest message printed: a value quoted in full (a YAML alias bomb expands to megabytes) is cut.
@@ -35,7 +35,7 @@ _PYTHON_SHOW_WARNING = warnings.showwarning
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
-    if issubclass(category, GuessWarning):
+    if issubclass(category, (GuessWarning, DeprecatedKeyWarning)):
         print(f"deixis: warning: {one_line(message)}", file=sys.stderr)
     else:
         _PYTHON_SHOW_WARNING(message, category, filename, lineno, file, line)

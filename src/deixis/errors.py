@@ -28,6 +28,11 @@ def short_repr(value: object) -> str:
     return r.repr(value)
 
 
+class DeprecatedKeyWarning(FutureWarning):
+    """A config key under its old name, read as the new one; the message names the new key. The CLI prints it
+    as one ``deixis: warning: ...`` line."""
+
+
 class GuessWarning(UserWarning):
     """Data read by a guess (a unit, a rate): the message states the guess and the flag that overrides it. The
     CLI prints it as one ``deixis: warning: ...`` line."""

@@ -291,7 +291,7 @@ def action_mapping(policy) -> dict[str, Any]:
     from deixis.sim.config import SimConfig
     from deixis.sim.env import ActionMap
 
-    config = SimConfig.from_dict(policy.sim_config)
+    config = SimConfig.from_stored(policy.sim_config)
     h = humanoid()
     amap = ActionMap(config.action_widen)
     lo, hi = h.joint_ranges[:, 0], h.joint_ranges[:, 1]
@@ -424,7 +424,7 @@ def export_onnx(policy, path: str | Path, force: bool = False) -> tuple[Path, Pa
 
     path, side = check_onnx_output(path, force)
     paths = bundle_paths(path)
-    config = SimConfig.from_dict(policy.sim_config)
+    config = SimConfig.from_stored(policy.sim_config)
     module = _graph_module(policy)
     info = describe(policy, path.name)
     # the graphs, the MJCF and the sidecar move in together (or none of them)

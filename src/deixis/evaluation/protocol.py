@@ -18,12 +18,12 @@ from deixis.motion.clip import MotionClip
 from deixis.pointing import (QUADRANTS, RULES, pointing_angle, pointing_reward, pose_pointing_angle, quadrant,
                              rule_label)
 from deixis.sim import SimConfig
+from deixis.sim.config import CONTROL_HZ  # the one source of the control rate; re-exported here
 from deixis.sim.goals import in_space
 from deixis.stats import mean_sd, robust_stats
 
 HORIZONS = ("peak", "full")
 DEFAULT_HORIZON = "peak"
-CONTROL_HZ = 30.0
 #: Two targets closer than this are the same target for the held-out guard.
 SAME_TARGET_M = 0.01
 
@@ -275,7 +275,7 @@ def policy_env(policy: Policy, num_envs: int, nthread: int = 1):
     drawn, so an evaluation measures pointing, and asks for a retraction only where it means to."""
     from deixis.sim import PointingVecEnv, SimConfig
 
-    config = SimConfig(**{**policy.sim_config, "nthread": nthread, "withdraw_fraction": 0.0})
+    config = SimConfig.from_stored(policy.sim_config).with_updates(nthread=nthread, withdraw_fraction=0.0)
     return PointingVecEnv(num_envs=num_envs, clips=None, config=config, autoreset=False)
 
 

@@ -66,7 +66,7 @@ def evaluate_policy(policy: TrainedPolicy, clips: list[MotionClip], exp: Experim
                     heldout: list[MotionClip] | None = None) -> dict[str, Any]:
     from deixis.sim import PointingVecEnv
 
-    sim = exp.sim.with_updates(mode="deepmimic", target_jitter=0.0, w_tracking=0.0)  # tracking is AMP's
+    sim = exp.sim.with_updates(mode="deepmimic", target_jitter=0.0)  # r_I and r_G are read, not the weighted sum
     n = max(1, min(episodes, 64))
     env = PointingVecEnv(n, clips, sim, autoreset=False)
     obs, _ = env.reset(seed=12345, options={"init": "start", "clip": np.arange(n) % len(clips)})

@@ -29,7 +29,7 @@ from deixis.limits import check_size
 from deixis.ranges import Range, at_least, check_choice, check_layers, check_ranges, check_value
 from deixis.rl.amp import AMPConfig
 from deixis.rl.ppo import PPOConfig
-from deixis.sim.config import SimConfig
+from deixis.sim.config import SimConfig, migrate
 
 CLIP_SOURCES = ("dataset", "demo")
 SECTIONS = ("name", "description", "data", "sim", "ppo", "amp", "train")
@@ -92,7 +92,8 @@ class Experiment:
                 "train": asdict(self.train)}
 
     @classmethod
-    def from_dict(cls, d: Any, where: str = "config") -> "Experiment":
+    def from_dict(cls, d: Any, where: str = "config", note_old_keys: bool = True) -> "Experiment":
+        """Build and check; ``note_old_keys`` false reads old key names silently (a checkpoint's stored config)."""
         if not isinstance(d, dict):
             raise DeixisError(f"{where}: an experiment must be a mapping with keys {list(SECTIONS)}")
         unknown = sorted(set(d) - set(SECTIONS))
@@ -109,7 +110,7 @@ class Experiment:
         if not isinstance(sim_dict, dict):
             raise DeixisError(f"{where}: section 'sim' must be a mapping")
         try:
-            sim = SimConfig.from_dict(sim_dict)
+            sim = SimConfig.from_dict(sim_dict, note_old_keys=note_old_keys, where=where)
         except DeixisError as err:
             raise DeixisError(f"{where}: {err}") from None
         except TypeError as err:
@@ -266,7 +267,7 @@ def _resolved(source: _Source, chain: tuple[_Source, ...] = ()) -> dict:
         raise DeixisError(f"{chain[0].where}: base cycle {names}; remove one of these base: keys")
     d = _read(source)
     if not isinstance(d, dict) or "base" not in d:
-        return d
+        return _renamed(d, None, source.where)
     d = dict(d)
     base_name = d.pop("base")
     if not isinstance(base_name, str) or not base_name:
@@ -276,7 +277,16 @@ def _resolved(source: _Source, chain: tuple[_Source, ...] = ()) -> dict:
     base_dict = _resolved(base, (*chain, source))
     Experiment.from_dict(base_dict, base.where)  # a bad base is named as itself, not as this file
     inherited = {k: v for k, v in base_dict.items() if k not in ("name", "description")}
-    return _merged(inherited, d)
+    return _merged(inherited, _renamed(d, base_dict, source.where))
+
+
+def _renamed(d: Any, base: dict | None, where: str) -> Any:
+    """The file's own sim keys under today's names (with a note for each old one), read in the mode the file or
+    its base sets, before the base is merged in (an old key must override its base's new one)."""
+    if not isinstance(d, dict) or not isinstance(d.get("sim"), dict):
+        return d
+    base_sim = (base or {}).get("sim") or {}
+    return {**d, "sim": migrate(d["sim"], where=where, mode=base_sim.get("mode"))}
 
 
 def load_experiment(name_or_path: str | Path) -> Experiment:

@@ -6,8 +6,9 @@ data:
 sim:
   mode: amp
   nthread: 0  # MuJoCo batch threads: 0 = all CPUs
-  w_imitation: 0.5
+  w_style: 0.5
   w_task: 0.5
+  w_tracking: 0.0  # the tracking term off (docs/design.md D29)
   rsi_probability: 0.9
   target_source: clip
   amp_frames: 2

@@ -6,7 +6,7 @@ data:
 sim:
   mode: deepmimic
   nthread: 0  # MuJoCo batch threads: 0 = all CPUs
-  w_imitation: 1.0
+  w_tracking: 1.0
   w_task: 0.0
   rsi_probability: 0.9
   target_source: clip

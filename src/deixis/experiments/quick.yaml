@@ -6,7 +6,7 @@ data:
 sim:
   mode: deepmimic
   nthread: 0  # MuJoCo batch threads: 0 = all CPUs
-  w_imitation: 0.7
+  w_tracking: 0.7
   w_task: 0.3
 ppo:
   actor_hidden: [64, 64]

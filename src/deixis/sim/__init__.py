@@ -28,8 +28,13 @@ API (stable):
   ``hand`` (index into ``HANDS``), ``time``, ``episode_return``, ``episode_length``, ``final_obs``; in amp
   mode also ``amp_obs`` (N, amp_frames * 84).
 
-  Reward: deepmimic ``w_imitation * r_I + w_task * r_G``; amp ``w_task * r_G`` (the trainer adds
-  ``w_imitation`` times its style reward); task ``r_G``. A blown-up step gives 0.
+  Reward: the sum of ``deixis.sim.reward_terms``'s named, weighted terms (``env.reward_terms``), in order
+  ``w_tracking * r_I`` (DeepMimic's imitation reward; in amp mode only in episodes at their clip's own target)
+  + ``w_task * g * r_G`` (task mode: weight 1) + ``w_precision * g * r_P`` + ``w_legibility * g * r_L`` +
+  ``(w_task + w_precision) * r_rest`` once the target is withdrawn (with ``observe_withdrawal``), where g is 1
+  from the task's onset (``task_onset_s``) until the target's withdrawal, else 0; in amp mode the
+  trainer adds the last term, ``w_style`` times the discriminator's style reward. ``info["reward_share_<term>"]``
+  is each term's weighted share. A blown-up step gives 0.
 
   Reset options (this reset only; autoresets sample from the config): ``init`` "rsi" | "start" | "rest",
   ``clip`` index, ``target`` world (3,) or (N, 3), ``hand`` "right"/"left" (or one per env), ``duration`` (s,
@@ -54,8 +59,9 @@ from deixis.registration import ENV_ID, register_env
 from deixis.sim.amp import AMP_FEATURE_DIM, AMPReferenceSampler, amp_features
 from deixis.sim.config import SimConfig
 from deixis.sim.env import ActionMap, PointingEnv, PointingVecEnv
+from deixis.sim.reward_terms import RewardTerm, reward_terms
 
 register_env()  # already done when gymnasium was imported after deixis; this covers any other order
 
 __all__ = ["AMP_FEATURE_DIM", "AMPReferenceSampler", "ActionMap", "ENV_ID", "PointingEnv", "PointingVecEnv",
-           "SimConfig", "amp_features"]
+           "RewardTerm", "SimConfig", "amp_features", "reward_terms"]

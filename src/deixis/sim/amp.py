@@ -13,6 +13,7 @@ import numpy as np
 from deixis import transforms as tf
 from deixis.body import KEY_BODIES, N_JOINTS, humanoid
 from deixis.motion.clip import MotionClip
+from deixis.sim.config import CONTROL_HZ
 from deixis.sim.observations import tan_norm, to_frame
 
 KEY_BODY_INDICES = np.array([humanoid().body(name) for name in KEY_BODIES])
@@ -49,7 +50,7 @@ class AMPReferenceSampler:
     time at which the earliest frame is still inside the clip; frames are the clip's nearest ones.
     """
 
-    def __init__(self, clips: list[MotionClip], control_dt: float = 1.0 / 30.0, amp_frames: int = 2) -> None:
+    def __init__(self, clips: list[MotionClip], control_dt: float = 1.0 / CONTROL_HZ, amp_frames: int = 2) -> None:
         if not clips:
             raise ValueError("AMPReferenceSampler needs at least one reference clip")
         self.control_dt = control_dt

@@ -9,10 +9,11 @@ grows with the step, is why it tracks noisy actions worse: see pd_unclamped_damp
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict, dataclass, fields
 from typing import Any, ClassVar
 
-from deixis.errors import DeixisError, short_repr
+from deixis.errors import DeixisError, DeprecatedKeyWarning, short_repr
 from deixis.observer import VIEWPOINTS
 from deixis.pointing import REWARD_VARIANTS, RULES
 from deixis.ranges import Range, at_least, check_choice, check_ranges, fraction, non_negative, positive
@@ -24,6 +25,10 @@ CONTEXT_MODES = ("separation", "clutter")
 PRECISION_RAYS = ("rule", "observer")
 BACKENDS = ("c", "warp")
 MAX_CONTEXT_OBJECTS = 16
+#: The control rate (Hz): a policy acts every 1 / CONTROL_HZ s; evaluation, generated motion and exports use it.
+CONTROL_HZ = 30.0
+PHYSICS_SUBSTEPS = 8  # physics steps per control step (1/240 s each)
+DEEPMIMIC_TRACKING_WEIGHT = 0.7  # w_I of the paper's eq. 1 (w_G = 0.3)
 
 
 @dataclass(frozen=True)
@@ -36,8 +41,8 @@ class SimConfig:
 
     mode: str = "deepmimic"
     # ----- physics --------------------------------------------------------------------------------
-    timestep: float = 1.0 / 240.0
-    substeps: int = 8  # control period = timestep * substeps (1/30 s by default)
+    timestep: float = 1.0 / (CONTROL_HZ * PHYSICS_SUBSTEPS)
+    substeps: int = PHYSICS_SUBSTEPS  # control period = timestep * substeps (1 / CONTROL_HZ by default)
     nthread: int = 1  # threads of MuJoCo's batch pool (0 = all CPUs)
     # "c": MuJoCo's C engine on the CPU (mujoco.batch); "warp": MuJoCo Warp (mujoco-warp, float32) on Warp's
     # default device, a GPU where there is one, else the CPU. Observations, rewards and resets are the same code.
@@ -60,9 +65,14 @@ class SimConfig:
     fall_height: float = 0.55  # root (pelvis) height below which the character has fallen (m)
     contact_margin: float = 0.005  # a non-foot geom this close to the floor touches it (m)
     max_joint_speed: float = 100.0  # |qvel| beyond this (rad/s or m/s) is a physics blow-up
-    # ----- rewards --------------------------------------------------------------------------------
-    w_imitation: float = 0.7
-    w_task: float = 0.3
+    # ----- rewards: the weighted terms of deixis.sim.reward_terms ----------------------------------
+    # w_tracking weighs DeepMimic's imitation reward r_I (the weighted pose, velocity, end-effector and
+    # centre-of-mass terms below) against the episode's clip; None = by mode (tracking_weight): 0.7 in deepmimic,
+    # 0 (off) in amp, where it pays only in episodes that point at their clip's own target (docs/design.md D29).
+    # Task mode has no reference: no tracking term.
+    w_tracking: float | None = None
+    w_task: float = 0.3  # the pointing reward r_G (task mode: weight 1, this is ignored)
+    w_style: float = 0.7  # amp mode: the discriminator's style reward (the trainer supplies its value)
     pose_weight: float = 0.65
     velocity_weight: float = 0.1
     end_effector_weight: float = 0.15
@@ -88,13 +98,6 @@ class SimConfig:
     # the recordings, and the style reward did not hold it back; with no pay before onset, when to arrive is
     # left to the style reward (docs/design.md D26). Evaluation measures the ungated pointing reward.
     task_onset_s: float = 0.0
-    # AMP mode only, off by default: beside the style reward, w_tracking * DeepMimic's imitation reward (the
-    # weighted pose, velocity, end-effector and centre-of-mass terms above) against the episode's clip, paid
-    # only in episodes that point at their clip's own target, where the recorded movement is the right one for
-    # the task. Why: AMP judges a motion's frames, not its path to this target; the policies that point most
-    # precisely raised the pointing wrist 28 cm from the recorded path (amp-fr 18 cm) while ending near the
-    # recorded apex (docs/design.md D29). Past the clip's end the reference holds its last frame (the apex).
-    w_tracking: float = 0.0
     # ----- goal -----------------------------------------------------------------------------------
     # "clip": the clip's Target; "region": uniform in target_region; "space": anywhere around the character
     # (deixis.sim.goals): a fraction clip_target_fraction of the envs with a reference take their clip's
@@ -162,13 +165,14 @@ class SimConfig:
         "action_widen": non_negative(), "rsi_probability": fraction(), "episode_seconds": positive(),
         "amp_episode_seconds": positive(optional=True), "fall_height": positive(), "contact_margin": non_negative(),
         "max_joint_speed": positive(),
-        "w_imitation": non_negative(), "w_task": non_negative(), "pose_weight": non_negative(),
+        "w_tracking": non_negative(optional=True), "w_task": non_negative(), "w_style": non_negative(),
+        "pose_weight": non_negative(),
         "velocity_weight": non_negative(), "end_effector_weight": non_negative(), "com_weight": non_negative(),
         "pose_scale": non_negative(), "velocity_scale": non_negative(), "end_effector_scale": non_negative(),
         "com_scale": non_negative(), "target_jitter": non_negative(), "amp_frames": at_least(1),
         "context_objects": Range(0.0, float(MAX_CONTEXT_OBJECTS), integer=True),
         "context_clutter_half_size": positive(), "w_legibility": non_negative(),
-        "w_precision": non_negative(), "w_tracking": non_negative(), "task_onset_s": Range(0.0, 10.0), "precision_sd_deg": Range(0.0, 90.0, low_open=True),
+        "w_precision": non_negative(), "task_onset_s": Range(0.0, 10.0), "precision_sd_deg": Range(0.0, 90.0, low_open=True),
         "clip_target_fraction": fraction(), "cross_hand_fraction": fraction(),
         "withdraw_fraction": fraction(), "rest_scale": positive(),
     }
@@ -223,12 +227,16 @@ class SimConfig:
             raise DeixisError(f"sim.observer_eye_weights must be a list of weights in [0, 1] (empty: the "
                               f"viewpoint's own), got {short_repr(self.observer_eye_weights)}")
         object.__setattr__(self, "observer_eye_weights", weights)
-        if self.w_tracking > 0 and self.mode != "amp":
-            raise DeixisError(f"sim.w_tracking = {self.w_tracking:g} belongs to sim.mode amp; in {self.mode} mode "
-                              "the imitation reward is sim.w_imitation")
         if self.w_legibility > 0 and self.context_objects == 0:
             raise DeixisError(f"sim.w_legibility = {self.w_legibility:g} needs sim.context_objects > 0 "
                               "(no distractors to be legible among)")
+
+    @property
+    def tracking_weight(self) -> float:
+        """``w_tracking``, or where it is None its default by mode: 0.7 in deepmimic, 0 in amp and task."""
+        if self.w_tracking is not None:
+            return self.w_tracking
+        return DEEPMIMIC_TRACKING_WEIGHT if self.mode == "deepmimic" else 0.0
 
     @property
     def control_dt(self) -> float:
@@ -241,13 +249,44 @@ class SimConfig:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any] | None) -> "SimConfig":
-        d = dict(d or {})
+    def from_stored(cls, d: dict[str, Any] | None) -> "SimConfig":
+        """The config a policy file or checkpoint recorded: old key names are read silently (its owner cannot
+        edit it, and it loads as it was trained)."""
+        return cls.from_dict(d, note_old_keys=False)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any] | None, *, note_old_keys: bool = True, where: str = "") -> "SimConfig":
+        """Build from a mapping of fields. Old key names are read as their new ones (``migrate``), with a
+        one-line ``DeprecatedKeyWarning`` naming the new key unless ``note_old_keys`` is false (files the user
+        cannot edit: policy files and checkpoints, which embed the config they were trained with)."""
+        d = migrate(d, note_old_keys, where)
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(d) - known)
         if unknown:
             raise DeixisError(f"unknown key sim.{unknown[0]}; allowed: {', '.join(sorted(known))}")
         return cls(**d)
+
+
+def migrate(d: dict[str, Any] | None, note: bool = True, where: str = "", mode: str | None = None) -> dict[str, Any]:
+    """``d`` with its old key names replaced by today's: ``w_imitation`` weighed the style reward in amp mode
+    (now ``w_style``) and the imitation reward otherwise (now ``w_tracking``; task mode did not use it).
+    ``mode``: the sim mode the keys belong to where ``d`` does not say (a file whose base sets it)."""
+    d = dict(d or {})
+    if "w_imitation" not in d:
+        return d
+    mode = d.get("mode", mode or "deepmimic")
+    value = d.pop("w_imitation")
+    new = {"amp": "w_style", "deepmimic": "w_tracking"}.get(mode)
+    prefix = f"{where}: " if where else ""
+    if new in d and not (new == "w_tracking" and d[new] in (0, 0.0)):  # old files store w_tracking 0 beside it
+        raise DeixisError(f"{prefix}sim.w_imitation and sim.{new} are both given; w_imitation is the old name "
+                          f"of {new}: keep only {new}")
+    if note:
+        what = f"sim.w_imitation is read as sim.{new}" if new else "sim.w_imitation is not used in task mode"
+        warnings.warn(f"{prefix}{what}; rename it (the old key is deprecated)", DeprecatedKeyWarning, stacklevel=3)
+    if new is not None:
+        d[new] = value
+    return d
 
 
 def _number_list(value: Any, accept, allow_empty: bool) -> tuple[float, ...] | None:
@@ -260,4 +299,4 @@ def _number_list(value: Any, accept, allow_empty: bool) -> tuple[float, ...] | N
     return tuple(float(v) for v in value)
 
 
-__all__ = ["SimConfig", "BACKENDS", "MODES", "TARGET_SOURCES", "HAND_CHOICES", "CONTEXT_MODES", "MAX_CONTEXT_OBJECTS"]
+__all__ = ["SimConfig", "migrate", "CONTROL_HZ", "PHYSICS_SUBSTEPS", "BACKENDS", "MODES", "TARGET_SOURCES", "HAND_CHOICES", "CONTEXT_MODES", "MAX_CONTEXT_OBJECTS"]

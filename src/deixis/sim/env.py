@@ -26,6 +26,7 @@ from deixis.motion.clip import MotionClip
 from deixis.sim import rewards as rw
 from deixis.sim.amp import AMP_FEATURE_DIM, KEY_BODY_INDICES, amp_features
 from deixis.sim.config import SimConfig
+from deixis.sim.reward_terms import reward_terms, total, weighted_terms
 from deixis.sim.goals import sample_space_targets, side_hands
 from deixis.sim.observations import (aim_observation, context_observation, end_effector_positions,
                                      goal_observation, joint_rotations, joint_velocity_vector, observation_dim,
@@ -35,6 +36,8 @@ from deixis.sim.reference import END_EFFECTOR_INDICES, ReferenceBank
 
 INIT_CHOICES = ("rsi", "start", "rest")
 REWARD_TERMS = ("reward_pose", "reward_velocity", "reward_end_effector", "reward_com")
+#: The unweighted values of the reward's terms that step reports (deixis.sim.reward_terms's RewardTerm.value).
+LOGGED_VALUES = ("reward_imitation", "reward_pointing", "reward_legibility", "reward_precision", "reward_rest")
 RESET_OPTIONS = ("init", "clip", "target", "hand", "duration", "context", "withdraw")
 
 
@@ -105,6 +108,7 @@ class PointingVecEnv(VectorEnv):
         if num_envs < 1:
             raise DeixisError(f"num_envs must be at least 1, got {num_envs}")
         self.config = cfg
+        self.reward_terms = reward_terms(cfg)  # the reward's named, weighted terms (style's value: the trainer's)
         self.num_envs = num_envs
         self.autoreset = autoreset
         self.with_phase = cfg.mode == "deepmimic"
@@ -184,9 +188,8 @@ class PointingVecEnv(VectorEnv):
             info = self.evaluate_rewards(kin)
         reward = info.pop("reward")
         reward[blown] = 0.0
-        for key in REWARD_TERMS + ("reward_imitation", "reward_pointing", "reward_legibility", "reward_precision",
-                                    "reward_rest"):
-            if key in info:
+        for key in info:
+            if key in REWARD_TERMS or key in LOGGED_VALUES or key.startswith("reward_share_"):
                 info[key][blown] = 0.0
         info["pointing_angle"][blown] = np.pi  # the angle of a zero pointing reward, so logs stay finite
         terminated = fell | blown
@@ -357,18 +360,12 @@ class PointingVecEnv(VectorEnv):
             for key in terms:
                 terms[key] = np.where(has_ref, terms[key], 0.0)
             r_imit = np.where(has_ref, r_imit, 0.0)
-        if cfg.mode == "amp" and cfg.w_tracking > 0:
+        if cfg.mode == "amp" and cfg.tracking_weight > 0:
             tracked = has_ref & self.own_target
             if tracked.any():
                 terms, r_imit = self._imitation_terms(kin)
                 terms = {key: np.where(tracked, value, 0.0) for key, value in terms.items()}
                 r_imit = np.where(tracked, r_imit, 0.0)
-        if cfg.mode == "deepmimic":
-            reward = rw.combined_reward(r_imit, paid * r_task, cfg.w_imitation, cfg.w_task)
-        elif cfg.mode == "amp":  # the trainer adds w_imitation * style reward
-            reward = cfg.w_task * paid * r_task + cfg.w_tracking * r_imit
-        else:
-            reward = paid * r_task
         extra = {}
         observer_precision = cfg.w_precision > 0 and cfg.precision_ray == "observer"
         if self.n_context or observer_precision:  # the reading ray's angles to target (column 0) and distractors
@@ -381,20 +378,19 @@ class PointingVecEnv(VectorEnv):
         if cfg.w_precision > 0:
             precise = (np.mean([rw.precision_reward(r[:, 0], cfg.precision_sd_deg) for r in readings], axis=0)
                        if observer_precision else rw.precision_reward(angle, cfg.precision_sd_deg))
-            reward = reward + cfg.w_precision * paid * precise
             extra["reward_precision"] = precise
         if self.n_context:  # legibility among the target and the distractors (logged even at weight 0)
             legible = np.mean([rw.legibility_from_angles(r, self.context_mask) for r in readings], axis=0)
-            if cfg.w_legibility > 0:
-                reward = reward + cfg.w_legibility * paid * legible
             extra["reward_legibility"] = legible
         if gone is not None:
             wrist = kin.body_pos[np.arange(n), self._wrist[self.hand]] - kin.body_pos[:, 0]
             rel = to_frame(kin.heading, wrist[:, None])[:, 0]
             rest = rw.rest_reward(rel, self._rest_wrist[self.hand], cfg.rest_scale)
-            reward = reward + (cfg.w_task + cfg.w_precision) * gone * rest
             extra["reward_rest"] = rest
-        return {"reward": reward, **terms, "reward_imitation": r_imit, "reward_pointing": r_task, **extra,
+        values = {"reward_imitation": r_imit, "reward_pointing": r_task, **extra}
+        shares = weighted_terms(self.reward_terms, values, {"onset": paid, "withdrawn": gone})
+        reward = total(shares, n)
+        return {"reward": reward, **terms, **values, **{f"reward_share_{k}": v for k, v in shares.items()},
                 "pointing_angle": angle, "phase": self._phase(), "has_reference": has_ref.copy()}
 
     def _imitation_terms(self, kin: Kinematics) -> tuple[dict[str, np.ndarray], np.ndarray]:

@@ -5,7 +5,8 @@ DeepMimic's imitation reward (docs/design.md, "Pointing geometry and rewards"; t
         + 0.1 exp(-10 |p^_c - p_c|^2)
 over joint rotations (root included, angles of the relative rotations), joint velocities, end-effector
 positions (hands and feet, relative to the root in the heading frame) and the centre of mass. The pointing task
-reward is ``deixis.pointing``'s, and the two combine as r = w_I r_I + w_G r_G (paper eq. 1).
+reward is ``deixis.pointing``'s, and the two combine as r = w_I r_I + w_G r_G (paper eq. 1; the reward's
+whole list of weighted terms is ``deixis.sim.reward_terms``).
 
 The legibility term (``SimConfig.w_legibility``, off by default) is the ``bayes`` observer's posterior of the
 target among the target and the episode's distractors (``deixis.observer``), added as w_L * legibility. The
@@ -58,11 +59,6 @@ def pointing_task_reward(origin: np.ndarray, tip: np.ndarray, target: np.ndarray
     """(reward, angle) of the pointing ray origin -> tip at ``target``, from ``deixis.pointing``."""
     angle = pointing_angle(origin, tip, target)
     return pointing_reward(angle, variant), angle
-
-
-def combined_reward(r_imitation: np.ndarray, r_task: np.ndarray, w_imitation: float, w_task: float) -> np.ndarray:
-    """Paper eq. 1: r = w_I r_I + w_G r_G."""
-    return w_imitation * r_imitation + w_task * r_task
 
 
 def rest_reward(wrist: np.ndarray, rest_wrist: np.ndarray, scale: float) -> np.ndarray:

@@ -4,9 +4,10 @@ One iteration, in order:
   1. reset every env with a seed derived from (run seed, iteration): a checkpoint then needs no env state,
      and a resumed run continues exactly as if it had never stopped;
   2. collect ``steps_per_iteration`` steps from every env with the stochastic policy;
-  3. AMP only: score the rollout's discriminator samples (style reward), add ``w_I * style`` to the env's
-     ``w_G * r_G``, then train the discriminator on those samples and the reference clips;
-  4. PPO update; log reward terms, episode statistics and losses (TensorBoard, progress bar);
+  3. AMP only: score the rollout's discriminator samples (style reward), add the style term (``w_style`` x
+     style, ``deixis.sim.reward_terms``) to the env's sum of the other terms, then train the discriminator on
+     those samples and the reference clips;
+  4. PPO update; log reward terms (each one's value and weighted share, ``reward_share_<name>``), episode statistics and losses (TensorBoard, progress bar);
   5. every ``checkpoint_every`` iterations, write ``checkpoint.pt`` and ``policy.pt`` atomically.
 After each deterministic check on a held-out split whose mean r_max beats every earlier check, the policy is
 also written to ``policy_best.pt``: a checkpoint chosen on the validation split, never on a test split
@@ -111,7 +112,8 @@ class StepRecorder:
         n = len(reward)
         self.steps += n
         self.sums["reward_env"] += float(reward.sum())
-        for key in LOGGED_TERMS:
+        shares = [key for key in info if key.startswith("reward_share_")]  # each term's share of the reward
+        for key in (*LOGGED_TERMS, *shares):
             if key in info:
                 self.sums[key] += float(np.sum(info[key]))
         done = terminated | truncated
@@ -215,7 +217,8 @@ class Trainer:
         state = load_checkpoint(self.out / CHECKPOINT_FILE)
         # Resolved through Experiment, so that an option added since the run started reads as its default (the
         # behaviour the run had), not as a difference.
-        stored = _comparable(Experiment.from_dict(state["experiment"], str(self.out / CHECKPOINT_FILE)).to_dict())
+        stored = _comparable(Experiment.from_dict(state["experiment"], str(self.out / CHECKPOINT_FILE),
+                                                  note_old_keys=False).to_dict())
         current = _comparable(self.exp.to_dict())
         if stored != current:
             changed = sorted(k for k in stored if stored[k] != current.get(k))
@@ -237,11 +240,15 @@ class Trainer:
         # one thread beside MuJoCo's (more threads there fight over the cores and slow both).
         torch.set_num_threads(t.update_threads or os.cpu_count() or 1)
         if self.amp is not None:
+            from deixis.sim.reward_terms import style_term
+
             features = np.concatenate(recorder.amp_obs)
             style = self.amp.style_reward(features)
-            rollout.rewards = rollout.rewards + self.exp.sim.w_imitation * torch.as_tensor(
+            term = style_term(self.env.reward_terms)  # the reward's one term that the env cannot know
+            rollout.rewards = rollout.rewards + term.weight * torch.as_tensor(
                 style.reshape(rollout.rewards.shape), dtype=torch.float32)
-            log["reward_style"] = float(style.mean())
+            log[term.value] = float(style.mean())
+            log[f"reward_share_{term.name}"] = term.weight * log[term.value]
             log.update(self.amp.update(features, self.reference, self.rng))
         log.update(self.ppo.update(rollout))
         torch.set_num_threads(t.torch_threads)
