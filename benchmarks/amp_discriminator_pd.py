@@ -158,21 +158,21 @@ def main() -> None:
     start = time.perf_counter()
     exp = load_experiment("amp-fr")
     clips = reference_clips(exp.data)
-    control_dt = exp.sim.timestep * exp.sim.substeps
+    control_dt = exp.sim.physics.timestep * exp.sim.physics.substeps
     sim = pd_tracking_features(clips, exp.sim)
     held = [i for i in range(len(clips)) if i % args.holdout_every == args.holdout_every - 1]
     train = [i for i in range(len(clips)) if i not in held]
     rng = np.random.default_rng(args.seed)
 
     def reference_samples(ids: list[int], n: int) -> np.ndarray:
-        sampler = AMPReferenceSampler([clips[i] for i in ids], control_dt, exp.sim.amp_frames)
+        sampler = AMPReferenceSampler([clips[i] for i in ids], control_dt, exp.sim.amp.amp_frames)
         return sampler.sample(n, rng).astype(np.float32)
 
     sim_train = np.concatenate([sim[i] for i in train])
     sim_test = np.concatenate([sim[i] for i in held])
     ref_train = reference_samples(train, 20_000)
     ref_test = reference_samples(held, len(sim_test))
-    scale = AMPReferenceSampler(clips[:1], control_dt, exp.sim.amp_frames).feature_scale
+    scale = AMPReferenceSampler(clips[:1], control_dt, exp.sim.amp.amp_frames).feature_scale
     dim = sim_train.shape[1]
     noise = exp.amp.input_noise
 

@@ -74,7 +74,7 @@ def env_split(num_envs: int, steps: int, repeats: int) -> dict:
     from deixis.sim.demo_clips import pointing_clip
 
     clips = [pointing_clip("right", elevation=1.5), pointing_clip("left", elevation=1.2)]
-    env = PointingVecEnv(num_envs, clips, SimConfig(nthread=1))
+    env = PointingVecEnv(num_envs, clips, SimConfig().with_updates(nthread=1))
     actions = small_actions(steps, num_envs)
     physics_step = env.physics.step
     spent = {"physics": 0.0}

@@ -66,7 +66,7 @@ def ours(num_envs: int, nthread: int, steps: int, **physics: float) -> tuple[Ben
     from deixis.sim.demo_clips import pointing_clip
 
     clips = [pointing_clip("right", elevation=1.5), pointing_clip("left", elevation=1.2)]
-    env = PointingVecEnv(num_envs, clips, SimConfig(nthread=nthread, **physics))
+    env = PointingVecEnv(num_envs, clips, SimConfig().with_updates(nthread=nthread, **physics))
     env.reset(seed=0)
     actions = demo_actions(steps, num_envs)
     for a in actions[:5]:
@@ -193,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
     from deixis.sim import SimConfig
 
     default = SimConfig()
-    timestep, substeps = default.timestep, default.substeps
+    timestep, substeps = default.physics.timestep, default.physics.substeps
     coarse = {"timestep": 1.0 / 120.0, "substeps": 4}
 
     load_before = os.getloadavg()[0]

@@ -1,6 +1,6 @@
 """Plain PD tracking of the reference clips (no learning): does the simulated body complete them upright, and
 with what imitation reward, at the default physics step (1/240 s x 8), at 1/120 s x 4, and at 1/150 s x 5 and
-1/120 s x 4 with half of the PD damping outside the torque limits (``SimConfig.pd_unclamped_damping`` 0.5)?
+1/120 s x 4 with half of the PD damping outside the torque limits (``SimConfig.physics.pd_unclamped_damping`` 0.5)?
 
 Each env starts at its clip's frame 0 (``init="start"``, the reference's own state) and, every control step,
 gets as action the reference's joint angles one control step ahead (``env.action_for_pose``), as
@@ -80,7 +80,7 @@ def track(clips: list, timestep: float, substeps: int, noise: float = 0.0, episo
 
     n_clips = len(clips)
     n = n_clips * episodes
-    config = SimConfig(timestep=timestep, substeps=substeps, nthread=1, **sim)
+    config = SimConfig().with_updates(timestep=timestep, substeps=substeps, nthread=1, **sim)
     env = PointingVecEnv(n, clips, config, autoreset=False)
     clip_of = np.tile(np.arange(n_clips), episodes)
     env.reset(seed=seed, options={"clip": clip_of, "init": init})

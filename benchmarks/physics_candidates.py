@@ -136,7 +136,7 @@ class SpeedRun:
         from deixis.sim import PointingVecEnv, SimConfig
 
         with model_builder(candidate):
-            self.env = PointingVecEnv(SPEED_ENVS, clips, SimConfig(nthread=1, **candidate.sim))
+            self.env = PointingVecEnv(SPEED_ENVS, clips, SimConfig().with_updates(nthread=1, **candidate.sim))
         self.env.reset(seed=0)
         self.rng = np.random.default_rng(1)
         self.physics_cpu = 0.0
@@ -188,7 +188,7 @@ def mujoco_stages(candidate: Candidate, clips: list, control_steps: int = 300) -
     from deixis.sim import PointingVecEnv, SimConfig
 
     with model_builder(candidate):
-        env = PointingVecEnv(1, clips, SimConfig(nthread=1, **candidate.sim), autoreset=False)
+        env = PointingVecEnv(1, clips, SimConfig().with_updates(nthread=1, **candidate.sim), autoreset=False)
     model = env.physics.model
     data = mujoco.MjData(model)
     rng = np.random.default_rng(0)
@@ -204,13 +204,13 @@ def mujoco_stages(candidate: Candidate, clips: list, control_steps: int = 300) -
             for timer in data.timer:
                 timer.duration, timer.number = 0.0, 0
         data.ctrl[:] = env.actions.to_targets(_pd_actions(env, rng, SPEED_NOISE))[0]
-        for _ in range(env.config.substeps):
+        for _ in range(env.config.physics.substeps):
             mujoco.mj_step(model, data)
             contacts.append(data.ncon)
             iterations.append(data.solver_niter[0])
         env.ref_time += env.control_dt  # the env's clock only: its reference frames for the next action
         env.elapsed += env.control_dt
-        done = data.qpos[2] < env.config.fall_height or env.elapsed[0] >= env.episode_len[0] - 1e-9
+        done = data.qpos[2] < env.config.episode.fall_height or env.elapsed[0] >= env.episode_len[0] - 1e-9
     timer = data.timer
     step = timer[mujoco.mjtTimer.mjTIMER_STEP].duration
     return {"constraint_share": round(timer[mujoco.mjtTimer.mjTIMER_CONSTRAINT].duration / step, 3),
@@ -225,7 +225,7 @@ def wild_actions(candidate: Candidate) -> dict:
 
     clips = [pointing_clip("right", elevation=1.5), pointing_clip("left", elevation=1.2)]
     with model_builder(candidate):
-        env = PointingVecEnv(64, clips, SimConfig(nthread=1, **candidate.sim))
+        env = PointingVecEnv(64, clips, SimConfig().with_updates(nthread=1, **candidate.sim))
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     fastest = 0.0

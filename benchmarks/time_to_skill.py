@@ -48,9 +48,9 @@ def recordings_r_max(exp, split: str) -> float:
     dt = 1.0 / CONTROL_HZ
     best = []
     for ep in episodes_from_clips(ds.selection_clips(split)):
-        pose = humanoid().fk(*ep.reference.sample(np.arange(ep.steps(DEFAULT_HORIZON, dt, exp.sim.pointing_rule) + 1) * dt))
-        angle = pose_pointing_angle(pose, ep.hand, ep.target, exp.sim.pointing_rule)
-        best.append(float(np.max(pointing_reward(angle, exp.sim.pointing_variant))))
+        pose = humanoid().fk(*ep.reference.sample(np.arange(ep.steps(DEFAULT_HORIZON, dt, exp.sim.reward.pointing_rule) + 1) * dt))
+        angle = pose_pointing_angle(pose, ep.hand, ep.target, exp.sim.reward.pointing_rule)
+        best.append(float(np.max(pointing_reward(angle, exp.sim.reward.pointing_variant))))
     return float(np.mean(best))
 
 

@@ -50,11 +50,11 @@ class StandStill:
 def settings(config: dict) -> str:
     sim, ppo = SimConfig.from_stored(config["sim"]), config["ppo"]
     reward = "style" if sim.mode == "amp" else "imitation"
-    if sim.w_task > 0:
-        reward += " + pointing" + ("" if sim.pointing_rule == "forearm" else " (eye-fingertip)")
-    if sim.w_precision > 0:
+    if sim.reward.w_task > 0:
+        reward += " + pointing" + ("" if sim.reward.pointing_rule == "forearm" else " (eye-fingertip)")
+    if sim.reward.w_precision > 0:
         reward += " + precision"
-    if sim.w_legibility > 0:
+    if sim.reward.w_legibility > 0:
         reward += " + legibility"
     if sim.mode == "amp" and sim.tracking_weight > 0:
         reward += " + tracking"

@@ -10,7 +10,7 @@ import yaml
 
 from deixis.errors import DeixisError, DeprecatedKeyWarning
 from deixis.evaluation import protocol
-from deixis.sim.config import CONTROL_HZ
+from deixis.sim.config import CONTROL_HZ, SimConfig, recorded
 from deixis.experiments import ALIASES, Experiment, experiment_names, load_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -48,12 +48,12 @@ def test_every_ablation_resolves_exactly_as_before():
 
 def test_the_snapshots_old_reward_keys_mean_what_they_meant():
     """w_imitation weighed the style reward in amp mode and DeepMimic's imitation reward in deepmimic mode."""
-    amp, dm = as_before(SNAPSHOT["bundled"]["amp-fr"])["sim"], as_before(SNAPSHOT["bundled"]["dm16-wr"])["sim"]
+    amp, dm = (recorded(as_before(SNAPSHOT["bundled"][name])["sim"]) for name in ("amp-fr", "dm16-wr"))
     old_amp, old_dm = SNAPSHOT["bundled"]["amp-fr"]["sim"], SNAPSHOT["bundled"]["dm16-wr"]["sim"]
     assert (amp["w_style"], amp["w_tracking"]) == (old_amp["w_imitation"], old_amp["w_tracking"]) == (0.5, 0.0)
     assert dm["w_tracking"] == old_dm["w_imitation"] == 0.7
     assert {k: v for k, v in amp.items() if k not in ("w_style", "w_tracking")} == {
-        k: v for k, v in old_amp.items() if k not in ("w_imitation", "w_tracking")}
+        k: v for k, v in old_amp.items() if k not in ("w_imitation", "w_tracking")}  # the rest only moved sections
 
 
 def test_an_old_key_in_a_yaml_file_is_read_with_one_note_naming_the_new_one(tmp_path):
@@ -62,10 +62,27 @@ def test_an_old_key_in_a_yaml_file_is_read_with_one_note_naming_the_new_one(tmp_
     with pytest.warns(DeprecatedKeyWarning) as notes:
         old, dm = load_experiment(tmp_path / "old.yaml"), load_experiment(tmp_path / "dm.yaml")
     assert [str(n.message) for n in notes] == [
-        f"{tmp_path / 'old.yaml'}: sim.w_imitation is read as sim.w_style; rename it (the old key is deprecated)",
-        f"{tmp_path / 'dm.yaml'}: sim.w_imitation is read as sim.w_tracking; rename it (the old key is deprecated)"]
+        f"{tmp_path / 'old.yaml'}: sim.w_imitation is read as sim.reward.w_style; rename it (the old form is deprecated)",
+        f"{tmp_path / 'dm.yaml'}: sim.w_imitation is read as sim.reward.w_tracking; rename it (the old form is deprecated)"]
     assert old.sim == load_experiment("amp-fr").sim.with_updates(w_style=0.4)
     assert dm.sim == load_experiment("dm32").sim.with_updates(w_tracking=0.6)
+
+
+def test_a_flat_sim_section_is_read_in_its_sections_with_one_note(tmp_path):
+    """The old form (every field at the top of sim:) means what it meant, nested; a policy file's is silent."""
+    (tmp_path / "flat.yaml").write_text("base: dm32\nsim:\n  w_task: 0.2\n  rsi_probability: 0.5\n  nthread: 1\n"
+                                        "  observe_aim: true\n")
+    with pytest.warns(DeprecatedKeyWarning) as notes:
+        flat = load_experiment(tmp_path / "flat.yaml")
+    assert [str(n.message) for n in notes] == [
+        f"{tmp_path / 'flat.yaml'}: sim keys given flat are read in their sections (w_task -> reward.w_task, "
+        "rsi_probability -> episode.rsi_probability, nthread -> physics.nthread, ...); nest them (the old form is "
+        "deprecated)"]
+    nested = {"reward": {"w_task": 0.2}, "episode": {"rsi_probability": 0.5}, "physics": {"nthread": 1},
+              "observation": {"observe_aim": True}}
+    assert flat.sim == load_experiment("dm32").sim.with_updates(**nested)
+    assert flat.sim == SimConfig.from_stored({**recorded(load_experiment("dm32").sim.to_dict()), "w_task": 0.2,
+                                              "rsi_probability": 0.5, "nthread": 1, "observe_aim": True})
 
 
 @pytest.mark.parametrize("path", sorted(ABLATIONS.glob("*.yaml")) + sorted(PACKAGE.glob("*.yaml")),
@@ -77,10 +94,21 @@ def test_a_file_with_a_base_states_exactly_what_differs_from_it(path):
         return
     base = load_experiment(path.parent / raw["base"] if raw["base"].endswith(".yaml") else raw["base"]).to_dict()
     exp = load_experiment(path).to_dict()
-    stated = {(section, key) for section in SECTIONS for key in raw.get(section) or {}}
-    differ = {(section, key) for section in SECTIONS for key, value in exp[section].items()
-              if value != base[section][key]}
+    stated = {(section, key) for section in SECTIONS for key in leaves(raw.get(section) or {})}
+    differ = {(section, key) for section in SECTIONS for key, value in leaves(exp[section]).items()
+              if value != leaves(base[section])[key]}
     assert differ == stated
+
+
+def leaves(d: dict, prefix: str = "") -> dict:
+    """A section's settings by dotted key (the sim section nests one level deeper: reward.w_task)."""
+    out = {}
+    for key, value in d.items():
+        if isinstance(value, dict):
+            out.update(leaves(value, f"{prefix}{key}."))
+        else:
+            out[prefix + key] = value
+    return out
 
 
 def test_an_alias_is_its_bundled_experiment_under_the_name_it_was_trained_as():
@@ -91,7 +119,7 @@ def test_an_alias_is_its_bundled_experiment_under_the_name_it_was_trained_as():
 
 
 def test_a_base_merges_section_by_section_and_the_name_is_the_files(tmp_path):
-    (tmp_path / "mid.yaml").write_text("base: dm32\ndescription: mid\nsim:\n  w_task: 0.2\nppo:\n  epochs: 3\n")
+    (tmp_path / "mid.yaml").write_text("base: dm32\ndescription: mid\nsim:\n  reward:\n    w_task: 0.2\nppo:\n  epochs: 3\n")
     (tmp_path / "top.yaml").write_text("base: mid.yaml\nsim:\nppo:\n  actor_hidden: [64]\n")  # sim: empty
     top, dm32 = load_experiment(tmp_path / "top.yaml"), load_experiment("dm32")
     assert (top.name, top.description) == ("top", "")
@@ -127,12 +155,12 @@ def test_bundled_experiments_match_the_paper():
     assert {"dm4", "dm16", "dm32", "dm16-wr", "amp-fr", "quick"} <= set(experiment_names())
     for name, clips in (("dm4", "dm4"), ("dm16", "dm16"), ("dm32", "dm32")):
         exp = load_experiment(name)
-        assert exp.sim.mode == "deepmimic" and exp.sim.w_task == 0.0 and exp.data.selection == clips
+        assert exp.sim.mode == "deepmimic" and exp.sim.reward.w_task == 0.0 and exp.data.selection == clips
     wr = load_experiment("dm16-wr")
-    assert (wr.sim.w_tracking, wr.sim.w_task, wr.data.selection) == (0.7, 0.3, "dm16")
+    assert (wr.sim.reward.w_tracking, wr.sim.reward.w_task, wr.data.selection) == (0.7, 0.3, "dm16")
     amp = load_experiment("amp_fr")  # underscore spelling works too
     assert amp.name == "amp-fr"
-    assert amp.uses_amp and (amp.sim.w_style, amp.sim.w_task, amp.sim.tracking_weight) == (0.5, 0.5, 0.0) and amp.data.selection == "amp_fr"
+    assert amp.uses_amp and (amp.sim.reward.w_style, amp.sim.reward.w_task, amp.sim.tracking_weight) == (0.5, 0.5, 0.0) and amp.data.selection == "amp_fr"
     assert amp.amp.hidden == [1024, 512] and amp.amp.gradient_penalty == 10.0
     dm32 = load_experiment("dm32")
     assert dm32.ppo.actor_hidden == [512, 256] and dm32.ppo.activation == "elu"
@@ -144,7 +172,7 @@ def test_bundled_experiments_match_the_paper():
     # that evaluation, generated motion and exports read (deixis.sim.config.CONTROL_HZ).
     assert CONTROL_HZ == 30.0 and protocol.CONTROL_HZ is CONTROL_HZ
     assert all(load_experiment(n).sim.control_dt == 1 / CONTROL_HZ for n in experiment_names())
-    assert dm32.sim.timestep == pytest.approx(1 / 240) and dm32.sim.substeps == 8
+    assert dm32.sim.physics.timestep == pytest.approx(1 / 240) and dm32.sim.physics.substeps == 8
     assert dm32.train.num_envs == 64 and dm32.train.total_samples == 3_000_000
 
 
@@ -184,11 +212,11 @@ def test_yaml_file_errors(tmp_path):
 def test_the_context_experiment_trains_among_distractors_from_rest_over_the_front_region():
     exp = load_experiment("context")
     sim = exp.sim
-    assert exp.uses_amp and exp.data.selection == "amp_fr" and sim.pointing_rule == "forearm"
-    assert sim.context_objects == 4 and sim.context_viewpoint == "facing"
-    assert (sim.target_source, sim.rsi_probability, sim.hand) == ("space", 0.5, "side")
-    assert (sim.w_style, sim.w_task, sim.w_legibility) == (0.5, 0.25, 0.25)
-    assert sim.w_tracking == 0.25  # DeepMimic's imitation reward on the clips' own targets (docs/design.md D29)
+    assert exp.uses_amp and exp.data.selection == "amp_fr" and sim.reward.pointing_rule == "forearm"
+    assert sim.context.context_objects == 4 and sim.context.context_viewpoint == "facing"
+    assert (sim.goal.target_source, sim.episode.rsi_probability, sim.goal.hand) == ("space", 0.5, "side")
+    assert (sim.reward.w_style, sim.reward.w_task, sim.reward.w_legibility) == (0.5, 0.25, 0.25)
+    assert sim.reward.w_tracking == 0.25  # DeepMimic's imitation reward on the clips' own targets (docs/design.md D29)
 
 
 def test_train_help_names_every_bundled_experiment_and_alias(capsys):
@@ -213,6 +241,6 @@ def test_the_cli_prints_an_old_keys_note_in_one_line(tmp_path):
                            str(tmp_path / "run")], env=src_env(), capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and not (tmp_path / "run").exists()
     assert done.stderr.splitlines() == [
-        f"deixis: warning: {tmp_path / 'old.yaml'}: sim.w_imitation is read as sim.w_style; rename it (the old key "
+        f"deixis: warning: {tmp_path / 'old.yaml'}: sim.w_imitation is read as sim.reward.w_style; rename it (the old form "
         "is deprecated)",
         f"deixis: error: {tmp_path / 'old.yaml'}: train.num_envs must be a whole number >= 1, got 0"]

@@ -59,7 +59,7 @@ def test_sidecar_describes_observation_and_action_mapping(tmp_path):
     actions = np.random.default_rng(1).uniform(-1.2, 1.2, size=(50, 28))
     rest, half, lo, hi, m = (np.array([j[k] for j in joints]) for k in ("rest", "half_width", "lo", "hi", "margin"))
     mine = np.clip(rest + np.clip(actions, -1, 1) * half, lo - m, hi + m)
-    amap = ActionMap(SimConfig.from_stored(policy.sim_config).action_widen)
+    amap = ActionMap(SimConfig.from_stored(policy.sim_config).physics.action_widen)
     np.testing.assert_allclose(mine, amap.to_targets(actions), atol=1e-12)
     assert info["policy"]["experiment"] == "amp-fr" and info["policy"]["samples"] == policy.meta["samples"]
     assert info["policy"]["training"]["command"].startswith("deixis train amp-fr")
@@ -193,8 +193,6 @@ def test_the_state_graph_takes_distractors_and_phase(name, tmp_path):
 
 
 def test_the_bundles_mjcf_is_the_trained_physics(anywhere_bundle, tmp_path):
-    import dataclasses
-
     import mujoco
 
     from deixis.export import trained_mjcf
@@ -204,10 +202,10 @@ def test_the_bundles_mjcf_is_the_trained_physics(anywhere_bundle, tmp_path):
     info = json.loads(sidecar.read_text())
     config = SimConfig.from_stored(policy.sim_config)
     written = mujoco.MjModel.from_xml_path(str(sidecar.parent / info["bundle"]["mjcf"]))
-    for fraction in (config.pd_unclamped_damping, 0.4):  # the policy's own, and a share of damping moved
-        case = dataclasses.replace(config, pd_unclamped_damping=fraction)
-        ours = build_model(case.timestep, case.pd_unclamped_damping)
-        theirs = written if fraction == config.pd_unclamped_damping else mujoco.MjModel.from_xml_string(trained_mjcf(case))
+    for fraction in (config.physics.pd_unclamped_damping, 0.4):  # the policy's own, and a share of damping moved
+        case = config.with_updates(pd_unclamped_damping=fraction)
+        ours = build_model(case.physics.timestep, case.physics.pd_unclamped_damping)
+        theirs = written if fraction == config.physics.pd_unclamped_damping else mujoco.MjModel.from_xml_string(trained_mjcf(case))
         assert theirs.opt.timestep == ours.opt.timestep
         for field in ("dof_damping", "actuator_biasprm", "actuator_gainprm", "body_pos", "jnt_range", "body_mass"):
             # The policy's own MJCF is the asset's text (exact); with damping moved, MjSpec writes 6 digits.

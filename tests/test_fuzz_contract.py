@@ -185,7 +185,17 @@ def _range_tables():
     from deixis.rl.ppo import PPOConfig
     from deixis.sim.config import SimConfig
 
+    # the sim section's keys are "physics.timestep" and so on: nested one level deeper in the YAML
     return {"train": TrainConfig.RANGES, "ppo": PPOConfig.RANGES, "amp": AMPConfig.RANGES, "sim": SimConfig.RANGES}
+
+
+def _sim_names() -> set[str]:
+    from deixis.sim.config import SECTION_OF, SECTIONS
+
+    return {*SECTION_OF, *SECTIONS}  # flat field names are still read (the old form), sections are mappings
+
+
+SIM_NAMES = _sim_names()
 
 
 def outside(spec) -> st.SearchStrategy:
@@ -227,7 +237,8 @@ def bad_config(draw):
         entries.append((*name.split("."), draw(SIZES[name])))
     elif kind == "unknown":
         entries.append((section, draw(st.from_regex(r"[a-z_]{1,20}", fullmatch=True).filter(
-            lambda k: k not in tables[section] and k not in ("hidden", "actor_hidden", "critic_hidden"))), "1"))
+            lambda k: k not in tables[section] and k not in ("hidden", "actor_hidden", "critic_hidden", "mode")
+            and k not in SIM_NAMES)), "1"))
     if kind == "alias":
         text = ("description: &a [" + ",".join(['"x"'] * 9) + "]\nsim:\n" + "".join(
             f"  w_{c}: &{c} [" + ",".join([f"*{p}"] * 9) + "]\n" for p, c in zip("abcdefgh", "bcdefghi")))
@@ -245,9 +256,12 @@ def bad_config(draw):
     text = ""
     by_section: dict[str, list[str]] = {}
     for s, k, v in entries:
-        by_section.setdefault(s, []).append(f"  {k}: {v}\n")
+        sub, _, k = k.rpartition(".")  # a sim key: its sub-section, one level deeper
+        by_section.setdefault(s, []).append((sub, f"  {'  ' if sub else ''}{k}: {v}\n"))
     for s, lines in by_section.items():
-        text += f"{s}:\n" + "".join(lines)
+        text += f"{s}:\n"
+        for sub in dict.fromkeys(sub for sub, _ in lines):  # each sub-section once, in order
+            text += (f"  {sub}:\n" if sub else "") + "".join(line for name, line in lines if name == sub)
     return text
 
 

@@ -23,7 +23,7 @@ from deixis.rl.policy import load_policy
 
 def tiny_config(path, iterations=24):
     """A config small enough to train in a few seconds on the demo clips, with checks to draw curves from."""
-    d = {"name": "tiny", "data": {"source": "demo"}, "sim": {"mode": "deepmimic", "nthread": 0},
+    d = {"name": "tiny", "data": {"source": "demo"}, "sim": {"mode": "deepmimic", "physics": {"nthread": 0}},
          "ppo": {"actor_hidden": [32], "critic_hidden": [32], "epochs": 1, "minibatch_size": 128},
          "train": {"num_envs": 4, "steps_per_iteration": 16, "total_samples": 64 * iterations, "eval_every": 4,
                    "checkpoint_every": 2, "eval_episodes": 2}}

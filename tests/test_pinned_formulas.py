@@ -168,10 +168,10 @@ def test_reward_scales_and_weights_are_deepmimics():
     carry these in their files, so their rows move only if retrained): r = 0.7 r_I + 0.3 r_G, r_I's weights
     0.65 / 0.1 / 0.15 / 0.1 and scales 2 / 0.1 / 40 / 10 (the DeepMimic paper's)."""
     c = SimConfig()
-    got = {k: getattr(c, k) for k in ("tracking_weight", "w_task", "pose_weight", "velocity_weight",
+    got = {"tracking_weight": c.tracking_weight, **{k: getattr(c.reward, k) for k in ("w_task", "pose_weight", "velocity_weight",
                                       "end_effector_weight", "com_weight", "pose_scale", "velocity_scale",
                                       "end_effector_scale", "com_scale", "pointing_variant", "pointing_rule",
-                                      "w_precision", "precision_sd_deg")}
+                                      "w_precision", "precision_sd_deg")}}
     assert got == {"tracking_weight": 0.7, "w_task": 0.3, "pose_weight": 0.65, "velocity_weight": 0.1,
                    "end_effector_weight": 0.15, "com_weight": 0.1, "pose_scale": 2.0, "velocity_scale": 0.1,
                    "end_effector_scale": 40.0, "com_scale": 10.0, "pointing_variant": "paper",

@@ -126,8 +126,8 @@ class FakePolicy:
 
 
 def goal(**changes):
-    sim = SimConfig(**changes).to_dict()
-    return {k: sim[k] for k in ("target_source", "target_region", "target_jitter")}
+    sim = SimConfig().with_updates(**changes).to_dict()
+    return {"goal": {k: sim["goal"][k] for k in ("target_source", "target_region", "target_jitter")}}
 
 
 def test_heldout_status_per_target(synthetic_dataset):
@@ -169,7 +169,7 @@ def test_evaluation_tables_say_what_each_policy_saw(tmp_path, synthetic_dataset)
             self.name = name
             if not meta:
                 for key in ("target_source", "target_region", "target_jitter"):
-                    self.sim_config.pop(key)
+                    self.sim_config["goal"].pop(key)
 
         def act(self, obs, deterministic=True):
             return np.zeros((len(obs), 28))

@@ -43,7 +43,7 @@ def test_a_bundled_policys_old_reward_keys_load_silently_as_their_new_names(name
         config = SimConfig.from_stored(stored)
     weight = stored.get("w_imitation", 0.7)  # the day's default where the file left it out
     if stored["mode"] == "amp":
-        assert (config.w_style, config.tracking_weight) == (weight, stored.get("w_tracking", 0.0))
+        assert (config.reward.w_style, config.tracking_weight) == (weight, stored.get("w_tracking", 0.0))
     else:
         assert config.tracking_weight == weight
-    assert config.w_task == stored["w_task"]
+    assert config.reward.w_task == stored["w_task"]

@@ -116,7 +116,7 @@ def full_width(mode, nthread, update_threads, iterations=2):
 @pytest.mark.parametrize("mode", ["deepmimic", "amp"])
 @pytest.mark.slow
 def test_thread_counts_mujoco_none_update_only_the_last_bits(tmp_path, mode):
-    """MuJoCo's thread count (sim.nthread) does not change a run at all; the update's torch thread count
+    """MuJoCo's thread count (sim.physics.nthread) does not change a run at all; the update's torch thread count
     (train.update_threads) does, in the float32 rounding only (torch's kernels split their sums by thread)."""
     previous = torch.get_num_threads()
     try:
@@ -283,19 +283,38 @@ def test_time_budget_stops_early_with_a_saved_policy_and_summary(tmp_path, capsy
 
 @pytest.mark.slow
 def test_resumes_a_run_saved_before_an_option_existed(tmp_path):
-    # A run saved by an older deixis lacks options added since (here sim.pd_unclamped_damping): they read as
+    # A run saved by an older deixis lacks options added since (here sim.physics.pd_unclamped_damping): they read as
     # their defaults, the behaviour that run had, and the run continues; a changed value is still refused.
     from deixis.rl.checkpoint import load_checkpoint, save_checkpoint
 
     checked_trainer(tiny(iterations=2), tmp_path / "run").train()
     path = tmp_path / "run" / "checkpoint.pt"
     state = load_checkpoint(path)
-    del state["experiment"]["sim"]["pd_unclamped_damping"]
+    del state["experiment"]["sim"]["physics"]["pd_unclamped_damping"]
     save_checkpoint(path, state)
     resumed = checked_trainer(tiny(iterations=3), tmp_path / "run")
     resumed.train(resume=True)
     assert resumed.counters.iteration == 3
     changed = tiny(iterations=4)
-    changed.sim = type(changed.sim)(**{**changed.sim.__dict__, "pd_unclamped_damping": 0.5})
+    changed.sim = changed.sim.with_updates(pd_unclamped_damping=0.5)
     with pytest.raises(DeixisError, match="sim"):
         checked_trainer(changed, tmp_path / "run").train(resume=True)
+
+
+@pytest.mark.slow
+def test_resumes_a_run_whose_checkpoint_holds_the_old_flat_config(tmp_path):
+    # A checkpoint written before SimConfig was nested stores sim flat, with the old w_imitation (0.7, the
+    # default then) and another thread count: it resumes, silently (the suite turns the note into an error).
+    from deixis.rl.checkpoint import load_checkpoint, save_checkpoint
+    from deixis.sim.config import recorded
+
+    checked_trainer(tiny(iterations=2), tmp_path / "run").train()
+    path = tmp_path / "run" / "checkpoint.pt"
+    state = load_checkpoint(path)
+    flat = recorded(state["experiment"]["sim"])
+    del flat["w_tracking"], flat["w_style"]
+    state["experiment"]["sim"] = {**flat, "w_imitation": 0.7, "nthread": 2}
+    save_checkpoint(path, state)
+    resumed = checked_trainer(tiny(iterations=3), tmp_path / "run")
+    resumed.train(resume=True)
+    assert resumed.counters.iteration == 3

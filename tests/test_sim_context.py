@@ -51,7 +51,7 @@ SHARES = {"deepmimic": ["reward_share_tracking", "reward_share_task"], "amp": ["
 @pytest.mark.parametrize("mode", sorted(BEFORE))
 def test_default_env_observations_rewards_and_layout_are_as_before(clips, mode):
     dim, obs_sum, obs_last, reward_last = BEFORE[mode]
-    env = PointingVecEnv(3, clips, SimConfig(mode=mode, rsi_probability=0.5, target_jitter=0.2))
+    env = PointingVecEnv(3, clips, SimConfig().with_updates(mode=mode, rsi_probability=0.5, target_jitter=0.2))
     rng = np.random.default_rng(5)
     obs, info = env.reset(seed=11)
     rows = [obs]
@@ -70,8 +70,8 @@ def test_default_env_observations_rewards_and_layout_are_as_before(clips, mode):
 
 # ----- observation ------------------------------------------------------------------------------------------
 def test_context_slots_hold_the_scene_in_the_heading_frame_with_mask(clips):
-    base = PointingVecEnv(5, clips, SimConfig(rsi_probability=0.5))
-    env = PointingVecEnv(5, clips, SimConfig(rsi_probability=0.5, context_objects=4))
+    base = PointingVecEnv(5, clips, SimConfig().with_updates(rsi_probability=0.5))
+    env = PointingVecEnv(5, clips, SimConfig().with_updates(rsi_probability=0.5, context_objects=4))
     obs0, info0 = base.reset(seed=4)
     obs, info = env.reset(seed=4)
     assert obs.shape[1] == obs0.shape[1] + 16 == env.single_observation_space.shape[0]
@@ -99,7 +99,7 @@ def test_context_slots_hold_the_scene_in_the_heading_frame_with_mask(clips):
 
 
 def test_context_is_deterministic_per_seed_and_follows_the_configured_separations(clips):
-    cfg = SimConfig(mode="amp", context_objects=4, context_separation_deg=[10], w_legibility=0.5)
+    cfg = SimConfig().with_updates(mode="amp", context_objects=4, context_separation_deg=[10], w_legibility=0.5)
 
     def run(seed):
         env = PointingVecEnv(4, clips, cfg)
@@ -119,7 +119,7 @@ def test_context_is_deterministic_per_seed_and_follows_the_configured_separation
 
 
 def test_clutter_scenes_and_given_objects(clips):
-    cfg = SimConfig(mode="task", target_source="region", context_objects=3, context_mode="clutter",
+    cfg = SimConfig().with_updates(mode="task", target_source="region", context_objects=3, context_mode="clutter",
                     context_clutter_half_size=0.3)
     env = PointingVecEnv(6, clips, cfg)
     _, info = env.reset(seed=1)
@@ -140,7 +140,7 @@ def test_clutter_scenes_and_given_objects(clips):
 
 
 def test_set_goal_redraws_the_scene_around_the_new_target(clips):
-    env = PointingVecEnv(2, clips, SimConfig(context_objects=4, context_separation_deg=(20,)))
+    env = PointingVecEnv(2, clips, SimConfig().with_updates(context_objects=4, context_separation_deg=(20,)))
     env.reset(seed=0)
     before = env.context.copy()
     target = np.array([1.8, -0.7, 1.4])
@@ -211,7 +211,7 @@ def test_legibility_matches_the_bayes_observer_with_mixed_hands():
 
 def test_env_reports_legibility_in_unit_interval_and_adds_it_to_the_reward(clips):
     def rollout(w):
-        env = PointingVecEnv(4, clips, SimConfig(mode="deepmimic", context_objects=4, w_legibility=w,
+        env = PointingVecEnv(4, clips, SimConfig().with_updates(mode="deepmimic", context_objects=4, w_legibility=w,
                                                  context_separation_deg=(40,), context_viewpoint="beside"))
         env.reset(seed=2, options={"clip": [0, 1, 0, 1], "init": "start"})
         out = []
@@ -229,30 +229,30 @@ def test_env_reports_legibility_in_unit_interval_and_adds_it_to_the_reward(clips
 
 # ----- config ------------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("changes, message", [
-    ({"context_objects": 17}, "sim.context_objects must be a whole number in [0, 16], got 17"),
-    ({"context_objects": -1}, "sim.context_objects must be a whole number in [0, 16]"),
-    ({"context_objects": 2.5}, "sim.context_objects must be a whole number"),
-    ({"context_mode": "dense"}, "sim.context_mode must be one of separation, clutter, got 'dense'"),
-    ({"context_viewpoint": "above"}, "sim.context_viewpoint must be one of facing, beside, behind"),
-    ({"context_separation_deg": []}, "sim.context_separation_deg must be a non-empty list"),
-    ({"context_separation_deg": [5, 0]}, "sim.context_separation_deg must be a non-empty list"),
-    ({"context_separation_deg": [200]}, "sim.context_separation_deg must be"),
-    ({"context_separation_deg": "5"}, "sim.context_separation_deg must be"),
-    ({"context_separation_deg": [float("nan")]}, "sim.context_separation_deg must be"),
-    ({"context_clutter_half_size": 0}, "sim.context_clutter_half_size must be a finite number > 0"),
-    ({"w_legibility": -0.1}, "sim.w_legibility must be a finite number >= 0"),
-    ({"w_legibility": math.inf, "context_objects": 4}, "sim.w_legibility must be a finite number >= 0"),
-    ({"w_legibility": 0.5}, "sim.w_legibility = 0.5 needs sim.context_objects > 0"),
+    ({"context_objects": 17}, "sim.context.context_objects must be a whole number in [0, 16], got 17"),
+    ({"context_objects": -1}, "sim.context.context_objects must be a whole number in [0, 16]"),
+    ({"context_objects": 2.5}, "sim.context.context_objects must be a whole number"),
+    ({"context_mode": "dense"}, "sim.context.context_mode must be one of separation, clutter, got 'dense'"),
+    ({"context_viewpoint": "above"}, "sim.context.context_viewpoint must be one of facing, beside, behind"),
+    ({"context_separation_deg": []}, "sim.context.context_separation_deg must be a non-empty list"),
+    ({"context_separation_deg": [5, 0]}, "sim.context.context_separation_deg must be a non-empty list"),
+    ({"context_separation_deg": [200]}, "sim.context.context_separation_deg must be"),
+    ({"context_separation_deg": "5"}, "sim.context.context_separation_deg must be"),
+    ({"context_separation_deg": [float("nan")]}, "sim.context.context_separation_deg must be"),
+    ({"context_clutter_half_size": 0}, "sim.context.context_clutter_half_size must be a finite number > 0"),
+    ({"w_legibility": -0.1}, "sim.reward.w_legibility must be a finite number >= 0"),
+    ({"w_legibility": math.inf, "context_objects": 4}, "sim.reward.w_legibility must be a finite number >= 0"),
+    ({"w_legibility": 0.5}, "sim.reward.w_legibility = 0.5 needs sim.context.context_objects > 0"),
 ])
 def test_bad_context_values_are_refused_in_one_line(changes, message):
     with pytest.raises(DeixisError, match=re.escape(message)) as err:
-        SimConfig.from_dict(changes)
+        SimConfig().with_updates(**changes)
     assert "\n" not in str(err.value)
 
 
 def test_context_config_round_trips_and_observation_dim_counts_slots():
-    cfg = SimConfig.from_dict({"context_objects": 16, "context_separation_deg": [5, 12.5], "w_legibility": 1})
-    assert cfg.context_separation_deg == (5.0, 12.5)
+    cfg = SimConfig().with_updates(**{"context_objects": 16, "context_separation_deg": [5, 12.5], "w_legibility": 1})
+    assert cfg.context.context_separation_deg == (5.0, 12.5)
     assert SimConfig.from_dict(cfg.to_dict()) == cfg
     env = PointingVecEnv(1, None, cfg.with_updates(mode="task"))
     assert env.single_observation_space.shape == (STATE_DIM + 5 + 64,)

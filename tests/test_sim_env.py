@@ -28,7 +28,7 @@ def test_action_zero_is_rest_pose_and_map_inverts(clips):
 
 
 def test_imitation_reward_is_one_at_the_reference_state(clips):
-    env = PointingVecEnv(6, clips, SimConfig(rsi_probability=1.0))
+    env = PointingVecEnv(6, clips, SimConfig().with_updates(rsi_probability=1.0))
     env.reset(seed=3)
     assert len(set(np.round(env.ref_time, 6))) > 1  # RSI spread the start phases
     terms = env.evaluate_rewards()
@@ -37,13 +37,13 @@ def test_imitation_reward_is_one_at_the_reference_state(clips):
 
 
 def test_rsi_starts_at_reference_frames_and_no_rsi_starts_at_frame_zero(clips):
-    env = PointingVecEnv(8, clips, SimConfig(rsi_probability=1.0))
+    env = PointingVecEnv(8, clips, SimConfig().with_updates(rsi_probability=1.0))
     env.reset(seed=1)
     rows = env.reference.frames(env.clip_id, env.ref_time)
     assert np.allclose(env.physics.qpos, env.reference.qpos[rows])
     assert np.allclose(env.physics.qvel, env.reference.qvel[rows])
     assert np.all(env.episode_len == pytest.approx(env.reference.durations[env.clip_id] - env.ref_time))
-    env = PointingVecEnv(4, clips, SimConfig(rsi_probability=0.0))
+    env = PointingVecEnv(4, clips, SimConfig().with_updates(rsi_probability=0.0))
     env.reset(seed=1)
     assert np.all(env.ref_time == 0.0)
     h = humanoid()
@@ -51,12 +51,12 @@ def test_rsi_starts_at_reference_frames_and_no_rsi_starts_at_frame_zero(clips):
 
 
 def test_goal_from_clip_and_region_with_jitter(clips):
-    env = PointingVecEnv(4, clips, SimConfig(rsi_probability=0.0))
+    env = PointingVecEnv(4, clips, SimConfig().with_updates(rsi_probability=0.0))
     _, info = env.reset(seed=0)
     for e in range(4):
         assert np.allclose(info["target"][e], env.reference.targets[env.clip_id[e]])
         assert info["hand"][e] == env.reference.hand[env.clip_id[e]]
-    cfg = SimConfig(target_source="region", target_region=((1, 2), (-1, 0), (1.0, 1.5)), target_jitter=0.2)
+    cfg = SimConfig().with_updates(target_source="region", target_region=((1, 2), (-1, 0), (1.0, 1.5)), target_jitter=0.2)
     env = PointingVecEnv(64, clips, cfg)
     _, info = env.reset(seed=0)
     t = info["target"]
@@ -70,7 +70,7 @@ def test_goal_from_clip_and_region_with_jitter(clips):
 
 
 def test_fall_terminates_and_resets(clips):
-    env = PointingVecEnv(2, clips, SimConfig(rsi_probability=0.0))
+    env = PointingVecEnv(2, clips, SimConfig().with_updates(rsi_probability=0.0))
     env.reset(seed=0)
     h = humanoid()
     lying = h.qpos(np.array([0.0, 0.0, 0.12]), tf.quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), np.pi / 2),
@@ -85,7 +85,7 @@ def test_fall_terminates_and_resets(clips):
 
 
 def test_physics_blowup_ends_the_episode_without_crashing(clips):
-    env = PointingVecEnv(3, clips, SimConfig(rsi_probability=0.0))
+    env = PointingVecEnv(3, clips, SimConfig().with_updates(rsi_probability=0.0))
     env.reset(seed=0)
     qpos = env.physics.qpos[[2]].copy()
     qvel = np.full((1, 34), 1e8)
@@ -100,7 +100,7 @@ def test_physics_blowup_ends_the_episode_without_crashing(clips):
 
 
 def test_truncation_at_clip_end(clips):
-    env = PointingVecEnv(1, clips[:1], SimConfig(rsi_probability=0.0))
+    env = PointingVecEnv(1, clips[:1], SimConfig().with_updates(rsi_probability=0.0))
     env.reset(seed=0)
     steps = 0
     while True:
@@ -124,7 +124,7 @@ def _rollout(env, seed, steps=25):
 
 
 def test_same_seed_same_trajectory_at_any_thread_count(clips):
-    cfg = SimConfig(rsi_probability=0.5, target_jitter=0.2)
+    cfg = SimConfig().with_updates(rsi_probability=0.5, target_jitter=0.2)
     a = _rollout(PointingVecEnv(4, clips, cfg), seed=7)
     b = _rollout(PointingVecEnv(4, clips, cfg), seed=7)
     c = _rollout(PointingVecEnv(4, clips, cfg.with_updates(nthread=2)), seed=7)
@@ -149,7 +149,7 @@ def test_amp_sampler_matches_env_features(clips):
         k = int(np.abs(samples[i, :AMP_FEATURE_DIM] - f0).max(-1).argmin())
         if k + 4 < len(f0) and np.ptp(f0[k:k + 5], axis=0).max() > 1e-9:
             assert np.allclose(samples[i, AMP_FEATURE_DIM:], f0[k + 4])
-    env = PointingVecEnv(4, clips, SimConfig(mode="amp", rsi_probability=1.0))
+    env = PointingVecEnv(4, clips, SimConfig().with_updates(mode="amp", rsi_probability=1.0))
     obs, _ = env.reset(seed=2)
     assert obs.shape[1] == env.single_observation_space.shape[0] and "phase" not in env.layout
     rows = env.reference.frames(env.clip_id, env.ref_time)
@@ -176,7 +176,7 @@ def test_evaluation_reset_from_rest_with_given_goal(clips):
 
 def test_config_and_option_errors(clips):
     with pytest.raises(DeixisError, match="unknown key"):
-        SimConfig.from_dict({"substep": 4})
+        SimConfig().with_updates(**{"substep": 4})
     with pytest.raises(DeixisError, match="no reference clips"):
         PointingVecEnv(2, None).reset(options={"clip": 0})
     env = PointingVecEnv(1, clips)
@@ -252,7 +252,7 @@ def test_task_and_amp_mode_rewards(clips):
     assert np.allclose(env.physics.qpos[:, 7:], humanoid().rest_pose())
     _, reward, _, _, info = env.step(np.zeros((3, 28)))
     assert np.allclose(reward, info["reward_pointing"]) and "amp_obs" not in info
-    env = PointingVecEnv(3, clips, SimConfig(mode="amp", w_task=0.5))
+    env = PointingVecEnv(3, clips, SimConfig().with_updates(mode="amp", w_task=0.5))
     env.reset(seed=0)
     _, reward, _, _, info = env.step(np.zeros((3, 28)))
     assert np.allclose(reward, 0.5 * info["reward_pointing"]) and np.allclose(info["reward_imitation"], 0.0)
@@ -264,7 +264,7 @@ def test_the_reward_is_the_sum_of_its_named_terms_shares(clips, mode):
     the style term is listed (its weight and name) but left to the trainer."""
     from deixis.sim.reward_terms import reward_terms
 
-    config = SimConfig(mode=mode, w_task=0.4, w_precision=0.2, w_tracking=0.3, context_objects=2,
+    config = SimConfig().with_updates(mode=mode, w_task=0.4, w_precision=0.2, w_tracking=0.3, context_objects=2,
                        w_legibility=0.1, task_onset_s=0.1, rsi_probability=0.0)
     names = [t.name for t in reward_terms(config)]
     assert names == ["tracking", "task", "precision", "legibility"] + (["style"] if mode == "amp" else [])

@@ -1,4 +1,4 @@
-"""Observer eye weights in training (sim.observer_eye_weights): the legibility reward and the observer precision
+"""Observer eye weights in training (sim.context.observer_eye_weights): the legibility reward and the observer precision
 term average the bayes observer's reading over a set of eye weights instead of the viewpoint's own alone."""
 
 import re
@@ -19,7 +19,7 @@ def clips():
 def observer_terms(clips, **sim):
     """(legibility, precision) per step and env of 4 envs PD-tracking their clips toward the apex, with
     distractors 10 deg around each clip's own target."""
-    config = SimConfig(mode="deepmimic", context_objects=4, context_separation_deg=(10.0,), w_legibility=0.3,
+    config = SimConfig().with_updates(mode="deepmimic", context_objects=4, context_separation_deg=(10.0,), w_legibility=0.3,
                        w_precision=0.3, precision_ray="observer", **sim)
     env = PointingVecEnv(4, clips, config, autoreset=False)
     env.reset(seed=5, options={"clip": [0, 1, 0, 1], "init": "start"})
@@ -45,6 +45,6 @@ def test_the_terms_average_the_readings_at_each_weight(clips):
 
 @pytest.mark.parametrize("weights", [[1.5], [-0.1], ["eye"], 0.5, [True]])
 def test_bad_eye_weights_are_refused_in_one_line(weights):
-    with pytest.raises(DeixisError, match=re.escape("sim.observer_eye_weights must be a list of weights in [0, 1]")) as err:
-        SimConfig.from_dict({"observer_eye_weights": weights})
+    with pytest.raises(DeixisError, match=re.escape("sim.context.observer_eye_weights must be a list of weights in [0, 1]")) as err:
+        SimConfig().with_updates(**{"observer_eye_weights": weights})
     assert "\n" not in str(err.value)

@@ -35,7 +35,7 @@ def test_side_rule_picks_the_hand_on_the_targets_side():
 def test_env_mixes_clip_targets_with_targets_anywhere(synthetic_dataset):
     clips = synthetic_dataset.selection_clips("anywhere")
     n = 512
-    env = PointingVecEnv(n, clips, SPACE)
+    env = PointingVecEnv(n, clips, SimConfig().with_updates(**SPACE))
     _, info = env.reset(seed=3, options={"init": "start"})
     target, hand = info["target"], info["hand"]
     clip_targets = env.reference.targets[env.clip_id]
@@ -56,13 +56,13 @@ def test_env_mixes_clip_targets_with_targets_anywhere(synthetic_dataset):
 
 def test_space_settings_are_checked():
     with pytest.raises(DeixisError, match="target_distance"):
-        SimConfig(target_distance=(0.0, 3.0))
+        SimConfig().with_updates(target_distance=(0.0, 3.0))
     with pytest.raises(DeixisError, match="target_azimuth_deg"):
-        SimConfig(target_azimuth_deg=(-200.0, 10.0))
+        SimConfig().with_updates(target_azimuth_deg=(-200.0, 10.0))
     with pytest.raises(DeixisError, match="target_height"):
-        SimConfig(target_height=(2.0, 1.0))
+        SimConfig().with_updates(target_height=(2.0, 1.0))
     with pytest.raises(DeixisError, match="cross_hand_fraction"):
-        SimConfig(cross_hand_fraction=1.5)
+        SimConfig().with_updates(cross_hand_fraction=1.5)
 
 
 def test_heldout_guard_knows_a_trained_space():
@@ -70,7 +70,7 @@ def test_heldout_guard_knows_a_trained_space():
 
     class Meta:  # what a policy file records of its training
         name = "p"
-        meta = {"train_targets": [[2.0, -0.9, 1.45]], "sim_config": SimConfig(**SPACE).to_dict()}
+        meta = {"train_targets": [[2.0, -0.9, 1.45]], "sim_config": SimConfig().with_updates(**SPACE).to_dict()}
 
     episodes = [EvalEpisode("behind", np.array([-1.5, -1.0, 1.2]), "right", None, 0.0),
                 EvalEpisode("too high", np.array([1.0, 0.0, 3.6]), "right", None, 0.0)]
@@ -80,7 +80,7 @@ def test_heldout_guard_knows_a_trained_space():
 def test_the_anywhere_experiment_checks_on_val360_and_a_test_split_is_refused(tmp_path):
     exp = load_experiment("anywhere")
     assert exp.train.eval_split == "val360" and exp.data.selection == "anywhere"
-    assert (exp.sim.target_source, exp.sim.hand, exp.sim.pointing_rule) == ("space", "side", "eye_fingertip")
+    assert (exp.sim.goal.target_source, exp.sim.goal.hand, exp.sim.reward.pointing_rule) == ("space", "side", "eye_fingertip")
     bad = tmp_path / "bad.yaml"
     bad.write_text("train:\n  eval_split: test360\n")
     with pytest.raises(DeixisError, match="test split"):

@@ -1,5 +1,5 @@
 """Batched physics views and heading-frame observations of the pointing environment, physics-step stability,
-and PD damping outside the torque limits (``SimConfig.pd_unclamped_damping``)."""
+and PD damping outside the torque limits (``SimConfig.physics.pd_unclamped_damping``)."""
 
 import mujoco
 import numpy as np
@@ -56,7 +56,7 @@ def test_standing_has_no_floor_contact_and_lying_does():
 
 def test_observation_is_invariant_to_heading_and_position():
     clips = [pointing_clip("right")]
-    env = PointingVecEnv(2, clips, SimConfig(mode="amp", target_source="region"))
+    env = PointingVecEnv(2, clips, SimConfig().with_updates(mode="amp", target_source="region"))
     env.reset(seed=0)
     qpos, qvel = _moving_state(1)
     yaw = tf.quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), 2.1)
@@ -87,7 +87,7 @@ def test_default_physics_survives_wild_random_actions():
                           "too coarse": {"timestep": 1 / 60, "substeps": 2},
                           "too coarse, unclamped damping": {"timestep": 1 / 60, "substeps": 2,
                                                             "pd_unclamped_damping": 0.5}}.items():
-        env = PointingVecEnv(32, clips, SimConfig(**physics))
+        env = PointingVecEnv(32, clips, SimConfig().with_updates(**physics))
         env.reset(seed=0)
         for _ in range(150):
             env.step(rng.normal(0.0, 1.0, (32, 28)))
@@ -109,15 +109,15 @@ def test_unclamped_damping_moves_that_share_of_kv_to_the_joints():
     assert np.array_equal(moved.actuator_gainprm, base.actuator_gainprm)
     assert np.array_equal(moved.actuator_biasprm[:, :2], base.actuator_biasprm[:, :2])
     assert np.array_equal(moved.actuator_forcerange, base.actuator_forcerange)
-    env = PointingVecEnv(1, None, SimConfig(pd_unclamped_damping=0.5))
+    env = PointingVecEnv(1, None, SimConfig().with_updates(pd_unclamped_damping=0.5))
     assert np.array_equal(env.physics.model.dof_damping, moved.dof_damping)
     assert np.array_equal(PointingVecEnv(1).physics.model.dof_damping, base.dof_damping)
 
 
 @pytest.mark.parametrize("value", [-0.1, 1.5, float("nan"), "0.5"])
 def test_unclamped_damping_must_be_a_fraction(value):
-    with pytest.raises(DeixisError, match="sim.pd_unclamped_damping must be"):
-        SimConfig(pd_unclamped_damping=value)
+    with pytest.raises(DeixisError, match="sim.physics.pd_unclamped_damping must be"):
+        SimConfig().with_updates(pd_unclamped_damping=value)
 
 
 def _floating(timestep, unclamped_damping):
@@ -177,7 +177,7 @@ def test_pd_tracking_at_1_120_s_with_unclamped_damping_stays_up_like_the_default
     imitation = {}
     for name, physics in {"default": {}, "coarse": {"timestep": 1 / 120, "substeps": 4,
                                                     "pd_unclamped_damping": 0.5}}.items():
-        env = PointingVecEnv(2, clips, SimConfig(**physics), autoreset=False)
+        env = PointingVecEnv(2, clips, SimConfig().with_updates(**physics), autoreset=False)
         env.reset(seed=0, options={"clip": [0, 1], "init": "start"})
         rewards = []
         for _ in range(1000):

@@ -35,7 +35,7 @@ def test_precision_reward_is_one_on_target_and_exp_minus_half_one_sd_off():
 
 
 def rollout(clips, **sim):
-    env = PointingVecEnv(4, clips, SimConfig(mode="deepmimic", **sim))
+    env = PointingVecEnv(4, clips, SimConfig().with_updates(mode="deepmimic", **sim))
     env.reset(seed=3, options={"clip": [0, 1, 0, 1], "init": "start"})
     out = []
     for _ in range(30):  # PD-track the references towards their apex: the angle sweeps through the near range
@@ -88,8 +88,8 @@ def test_reading_angles_are_zero_along_the_eye_line_seen_from_behind():
 
 @pytest.mark.parametrize("rule", ["forearm", "eye_fingertip"])
 def test_the_aim_observation_holds_the_two_directions_whose_angle_the_reward_scores(clips, rule):
-    plain = PointingVecEnv(4, clips, SimConfig(mode="amp", pointing_rule=rule), autoreset=False)
-    env = PointingVecEnv(4, clips, SimConfig(mode="amp", pointing_rule=rule, observe_aim=True), autoreset=False)
+    plain = PointingVecEnv(4, clips, SimConfig().with_updates(mode="amp", pointing_rule=rule), autoreset=False)
+    env = PointingVecEnv(4, clips, SimConfig().with_updates(mode="amp", pointing_rule=rule, observe_aim=True), autoreset=False)
     assert env.layout["aim"] == slice(plain.single_observation_space.shape[0],
                                       plain.single_observation_space.shape[0] + 6)
     assert env.single_observation_space.shape[0] == plain.single_observation_space.shape[0] + 6
@@ -107,14 +107,14 @@ def test_the_aim_observation_holds_the_two_directions_whose_angle_the_reward_sco
 
 
 @pytest.mark.parametrize("changes, message", [
-    ({"observe_aim": "yes"}, "sim.observe_aim"),
-    ({"w_precision": -0.1}, "sim.w_precision must be a finite number >= 0"),
-    ({"w_precision": math.nan}, "sim.w_precision must be a finite number"),
-    ({"precision_sd_deg": 0}, "sim.precision_sd_deg must be"),
-    ({"precision_sd_deg": 120}, "sim.precision_sd_deg must be"),
-    ({"precision_ray": "arm"}, "sim.precision_ray must be one of rule, observer, got 'arm'"),
+    ({"observe_aim": "yes"}, "sim.observation.observe_aim"),
+    ({"w_precision": -0.1}, "sim.reward.w_precision must be a finite number >= 0"),
+    ({"w_precision": math.nan}, "sim.reward.w_precision must be a finite number"),
+    ({"precision_sd_deg": 0}, "sim.reward.precision_sd_deg must be"),
+    ({"precision_sd_deg": 120}, "sim.reward.precision_sd_deg must be"),
+    ({"precision_ray": "arm"}, "sim.reward.precision_ray must be one of rule, observer, got 'arm'"),
 ])
 def test_bad_precision_values_are_refused_in_one_line(changes, message):
     with pytest.raises(DeixisError, match=re.escape(message)) as err:
-        SimConfig.from_dict(changes)
+        SimConfig().with_updates(**changes)
     assert "\n" not in str(err.value)

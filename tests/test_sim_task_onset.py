@@ -1,4 +1,4 @@
-"""The task onset (sim.task_onset_s): the task's rewards pay nothing before the onset, counted from when the
+"""The task onset (sim.reward.task_onset_s): the task's rewards pay nothing before the onset, counted from when the
 movement toward the current target began; the pointing reward that evaluation measures is never gated."""
 
 import re
@@ -19,7 +19,7 @@ def clips():
 
 
 def amp_env(clips, n=2, **sim):
-    config = SimConfig(mode="amp", w_task=0.5, w_precision=0.3, amp_episode_seconds=2.0, **sim)
+    config = SimConfig().with_updates(mode="amp", w_task=0.5, w_precision=0.3, amp_episode_seconds=2.0, **sim)
     return PointingVecEnv(n, clips, config, autoreset=False)
 
 
@@ -89,9 +89,9 @@ def test_the_onset_gates_legibility_too(clips):
         assert np.all(reward == 0.0) == (time[0] < 0.3 - 1e-9)
 
 
-@pytest.mark.parametrize("value, message", [(-0.1, "sim.task_onset_s must be"), (11.0, "sim.task_onset_s must be"),
-                                            ("soon", "sim.task_onset_s")])
+@pytest.mark.parametrize("value, message", [(-0.1, "sim.reward.task_onset_s must be"), (11.0, "sim.reward.task_onset_s must be"),
+                                            ("soon", "sim.reward.task_onset_s")])
 def test_bad_onsets_are_refused_in_one_line(value, message):
     with pytest.raises(DeixisError, match=re.escape(message)) as err:
-        SimConfig.from_dict({"task_onset_s": value})
+        SimConfig().with_updates(**{"task_onset_s": value})
     assert "\n" not in str(err.value)

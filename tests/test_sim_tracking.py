@@ -1,4 +1,4 @@
-"""The tracking term (sim.w_tracking): in AMP mode, DeepMimic's imitation reward against the episode's clip, paid
+"""The tracking term (sim.reward.w_tracking): in AMP mode, DeepMimic's imitation reward against the episode's clip, paid
 only while the env points at that clip's own target, where the recorded movement is the right one."""
 
 import re
@@ -19,7 +19,7 @@ def clips():
 
 
 def amp_env(clips, w_tracking):
-    config = SimConfig(mode="amp", w_task=0.5, w_precision=0.3, amp_episode_seconds=2.0, target_source="clip",
+    config = SimConfig().with_updates(mode="amp", w_task=0.5, w_precision=0.3, amp_episode_seconds=2.0, target_source="clip",
                        w_tracking=w_tracking)
     return PointingVecEnv(2, clips, config, autoreset=False)
 
@@ -67,9 +67,11 @@ def test_a_new_goal_mid_episode_ends_the_tracking(clips):
 
 
 @pytest.mark.parametrize("sim, message", [
-    ({"w_tracking": -0.1}, "sim.w_tracking must be"),
-    ({"w_tracking": "some"}, "sim.w_tracking"),
-    ({"mode": "amp", "w_imitation": 0.5, "w_style": 0.5}, "sim.w_imitation and sim.w_style are both given"),
+    ({"reward": {"w_tracking": -0.1}}, "sim.reward.w_tracking must be"),
+    ({"reward": {"w_tracking": "some"}}, "sim.reward.w_tracking"),
+    ({"reward": {"w_trackng": 0.1}}, "unknown key sim.reward.w_trackng; allowed: w_tracking, w_task"),
+    ({"goal": {"w_tracking": 0.1}}, "unknown key sim.goal.w_tracking (it belongs in sim.reward); allowed:"),
+    ({"mode": "amp", "w_imitation": 0.5, "reward": {"w_style": 0.5}}, "sim.w_imitation and sim.reward.w_style are both given"),
 ])
 def test_bad_tracking_weights_are_refused_in_one_line(sim, message):
     with pytest.raises(DeixisError, match=re.escape(message)) as err:
@@ -85,7 +87,7 @@ def test_an_amp_run_with_the_term_trains_through_its_periodic_check(tmp_path):
     from deixis.training.trainer import Trainer, reference_clips
 
     exp = Experiment.from_dict({
-        "name": "tiny-track", "data": {"source": "demo"}, "sim": {"mode": "amp", "w_tracking": W_TRACKING},
+        "name": "tiny-track", "data": {"source": "demo"}, "sim": {"mode": "amp", "reward": {"w_tracking": W_TRACKING}},
         "ppo": {"actor_hidden": [32], "critic_hidden": [32], "epochs": 1, "minibatch_size": 64},
         "amp": {"hidden": [32], "batch_size": 64, "steps_per_iteration": 1, "replay_size": 1000},
         "train": {"num_envs": 4, "steps_per_iteration": 16, "total_samples": 128, "eval_every": 1,

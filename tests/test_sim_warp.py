@@ -1,4 +1,4 @@
-"""The MuJoCo Warp backend (``sim.backend: warp``) against MuJoCo's C engine: the same actions give the same
+"""The MuJoCo Warp backend (``sim.physics.backend: warp``) against MuJoCo's C engine: the same actions give the same
 trajectory, rewards and observations within float32's tolerance. Runs on Warp's CPU device where there is no
 GPU; skips, saying why, where MuJoCo Warp is not installed or Warp has no device."""
 
@@ -37,7 +37,7 @@ def warp_or_skip():
 
 def _track(backend: str) -> dict[str, np.ndarray]:
     clips = [pointing_clip("right"), pointing_clip("left")]
-    env = PointingVecEnv(4, clips, SimConfig(mode="deepmimic", backend=backend), autoreset=False)
+    env = PointingVecEnv(4, clips, SimConfig().with_updates(mode="deepmimic", backend=backend), autoreset=False)
     obs, _ = env.reset(seed=3, options={"init": "start", "clip": np.arange(4) % 2})
     rng = np.random.default_rng(0)
     out = {"qpos": [env.physics.qpos.copy()], "obs": [obs], "reward": [], "terminated": []}
@@ -69,8 +69,8 @@ def test_warp_backend_follows_the_c_engine():
 def test_warp_backend_is_a_choice_with_a_clear_error_when_missing(monkeypatch):
     import sys
 
-    with pytest.raises(DeixisError, match="sim.backend"):
-        SimConfig(backend="gpu")
+    with pytest.raises(DeixisError, match="sim.physics.backend"):
+        SimConfig().with_updates(backend="gpu")
     monkeypatch.setitem(sys.modules, "mujoco_warp", None)  # as if the warp extra were not installed
     with pytest.raises(DeixisError, match=r"pip install 'deixis\[warp\]'"):
-        PointingVecEnv(2, [pointing_clip("right")], SimConfig(backend="warp"))
+        PointingVecEnv(2, [pointing_clip("right")], SimConfig().with_updates(backend="warp"))

@@ -13,7 +13,7 @@ WITHDRAWING = {"mode": "amp", "observe_withdrawal": True, "w_task": 0.5, "w_prec
 
 
 def test_the_observation_says_whether_the_target_stands():
-    env = PointingVecEnv(2, None, WITHDRAWING, autoreset=False)
+    env = PointingVecEnv(2, None, SimConfig().with_updates(**WITHDRAWING), autoreset=False)
     obs, _ = env.reset(seed=0, options={"init": "rest", "target": [2.0, -0.9, 1.45], "hand": "right",
                                         "withdraw": [0.5, np.inf]})
     bit = env.layout["target_present"]
@@ -32,7 +32,7 @@ def test_the_observation_says_whether_the_target_stands():
 
 
 def test_after_the_withdrawal_the_task_pays_for_rest_not_for_pointing():
-    env = PointingVecEnv(2, None, WITHDRAWING, autoreset=False)
+    env = PointingVecEnv(2, None, SimConfig().with_updates(**WITHDRAWING), autoreset=False)
     env.reset(seed=0, options={"init": "rest", "target": [2.0, -0.9, 1.45], "hand": "right", "withdraw": [0.0, np.inf]})
     _, reward, _, _, info = env.step(np.zeros((2, 28)))  # zero action holds the rest pose
     gone, standing = reward
@@ -51,13 +51,13 @@ def test_training_episodes_withdraw_a_clips_own_target_when_its_person_retracted
     clips = open_dataset("synthetic:sphere", progress=False).selection_clips("whole")[:4]
     cfg = {**WITHDRAWING, "withdraw_fraction": 1.0, "target_source": "space", "clip_target_fraction": 1.0,
            "hand": "side", "amp_episode_seconds": 4.5}
-    env = PointingVecEnv(8, clips, cfg)
+    env = PointingVecEnv(8, clips, SimConfig().with_updates(**cfg))
     env.reset(seed=3, options={"init": "start"})
     recorded = np.array([c.movements[0].hold_end for c in clips])
     assert env.own_target.all()
     assert np.allclose(env.withdraw_at, recorded[env.clip_id])
     # other targets: withdraw_after_s after their movement began
-    env = PointingVecEnv(64, clips, {**cfg, "clip_target_fraction": 0.0})
+    env = PointingVecEnv(64, clips, SimConfig().with_updates(**{**cfg, "clip_target_fraction": 0.0}))
     env.reset(seed=3, options={"init": "start"})
     assert not env.own_target.any() and np.all((env.withdraw_at >= 1.5) & (env.withdraw_at <= 3.0))
 
@@ -67,7 +67,7 @@ def test_a_config_without_withdrawal_draws_what_it_always_drew():
 
     clips = open_dataset("synthetic:sphere", progress=False).selection_clips("whole")[:4]
     base = {"mode": "amp", "target_source": "space", "hand": "side"}
-    a, b = PointingVecEnv(16, clips, base), PointingVecEnv(16, clips, {**base, "observe_withdrawal": True})
+    a, b = (PointingVecEnv(16, clips, SimConfig().with_updates(**base, **more)) for more in ({}, {"observe_withdrawal": True}))
     a.reset(seed=5)
     b.reset(seed=5)
     assert np.array_equal(a.target, b.target) and np.array_equal(a.clip_id, b.clip_id)
@@ -75,15 +75,15 @@ def test_a_config_without_withdrawal_draws_what_it_always_drew():
 
 
 def test_withdrawal_settings_are_checked():
-    with pytest.raises(DeixisError, match="withdraw_fraction = 0.5 needs sim.observe_withdrawal"):
-        SimConfig(withdraw_fraction=0.5)
+    with pytest.raises(DeixisError, match="withdraw_fraction = 0.5 needs sim.observation.observe_withdrawal"):
+        SimConfig().with_updates(withdraw_fraction=0.5)
     with pytest.raises(DeixisError, match="withdraw_after_s must be a"):
-        SimConfig(observe_withdrawal=True, withdraw_after_s=(3.0, 1.0))
+        SimConfig().with_updates(observe_withdrawal=True, withdraw_after_s=(3.0, 1.0))
     env = PointingVecEnv(1, None, {"mode": "amp"}, autoreset=False)
     env.reset(seed=0)
     with pytest.raises(DeixisError, match="does not observe the target's withdrawal"):
         env.withdraw()
-    with pytest.raises(DeixisError, match="reset option withdraw given, but sim.observe_withdrawal is false"):
+    with pytest.raises(DeixisError, match="reset option withdraw given, but sim.observation.observe_withdrawal is false"):
         env.reset(options={"withdraw": 1.0})
 
 
@@ -97,9 +97,9 @@ class ApexThenRest:
         from deixis.synth.pose import ApexSolver
 
         self.name = "apex-then-rest"
-        self.sim_config = SimConfig(**WITHDRAWING).to_dict()
+        self.sim_config = SimConfig().with_updates(**WITHDRAWING).to_dict()
         self.meta = {}
-        actions = ActionMap(self.sim_config["action_widen"])
+        actions = ActionMap(SimConfig.from_dict(self.sim_config).physics.action_widen)
         apex = ApexSolver().solve(np.asarray(target, float), hand, 0.6, 0.0, np.random.default_rng(0)).joints
         self.apex, self.rest = actions.to_actions(apex), actions.to_actions(humanoid().rest_pose())
         self.bit = PointingVecEnv(1, None, self.sim_config).layout["target_present"]

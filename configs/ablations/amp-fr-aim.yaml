@@ -2,4 +2,5 @@
 base: amp-fr-precise.yaml
 description: amp-fr-precise plus the aim observation (the forearm ray and the direction to the target)
 sim:
-  observe_aim: true
+  observation:
+    observe_aim: true

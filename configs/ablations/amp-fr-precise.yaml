@@ -2,4 +2,5 @@
 base: amp-fr
 description: amp-fr plus a sharp precision term on the forearm ray (w_precision 0.3, sd 10 deg)
 sim:
-  w_precision: 0.3
+  reward:
+    w_precision: 0.3

@@ -2,4 +2,5 @@
 base: anywhere-precise.yaml
 description: AMP on all training movements (raising phase), targets anywhere around the character, eye_fingertip rule
 sim:
-  w_precision: 0.0
+  reward:
+    w_precision: 0.0

@@ -2,4 +2,5 @@
 base: anywhere-eye.yaml
 description: AMP on all training movements (raising phase), targets anywhere around the character, forearm rule
 sim:
-  pointing_rule: forearm
+  reward:
+    pointing_rule: forearm

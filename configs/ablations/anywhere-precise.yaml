@@ -2,4 +2,5 @@
 base: anywhere
 description: anywhere-eye plus a sharp precision term on the eye-fingertip ray (w_precision 0.3, sd 10 deg)
 sim:
-  observe_aim: false
+  observation:
+    observe_aim: false

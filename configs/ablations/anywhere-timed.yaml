@@ -2,4 +2,5 @@
 base: anywhere
 description: anywhere-aim plus a task onset of 0.7 s (no task reward before a person would reach the apex)
 sim:
-  task_onset_s: 0.7
+  reward:
+    task_onset_s: 0.7

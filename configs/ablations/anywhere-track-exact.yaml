@@ -2,4 +2,5 @@
 base: anywhere-track.yaml
 description: anywhere-track with its clips' own targets unjittered (target_jitter 0)
 sim:
-  target_jitter: 0.0
+  goal:
+    target_jitter: 0.0

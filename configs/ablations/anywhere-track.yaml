@@ -2,4 +2,5 @@
 base: anywhere
 description: anywhere-aim plus the tracking term on its clip's own targets (w_tracking 0.25)
 sim:
-  w_tracking: 0.25
+  reward:
+    w_tracking: 0.25

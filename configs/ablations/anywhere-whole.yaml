@@ -5,8 +5,12 @@ data:
   dataset: synthetic:sphere
   selection: whole
 sim:
-  task_onset_s: 0.8
-  observe_withdrawal: true
-  withdraw_fraction: 0.5
-  withdraw_after_s: [1.8, 3.2]
-  amp_episode_seconds: 4.5
+  episode:
+    withdraw_fraction: 0.5
+    withdraw_after_s: [1.8, 3.2]
+  reward:
+    task_onset_s: 0.8
+  observation:
+    observe_withdrawal: true
+  amp:
+    amp_episode_seconds: 4.5

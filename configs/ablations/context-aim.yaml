@@ -2,4 +2,5 @@
 base: context-timed.yaml
 description: context-precise plus the aim observation
 sim:
-  task_onset_s: 0.0
+  reward:
+    task_onset_s: 0.0

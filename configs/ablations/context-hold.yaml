@@ -2,6 +2,8 @@
 base: context-timed.yaml
 description: context-timed with 3 s episodes and more weight on the paper's pointing reward (w_task 0.35, w_legibility 0.15)
 sim:
-  amp_episode_seconds: 3.0
-  w_task: 0.35
-  w_legibility: 0.15
+  reward:
+    w_task: 0.35
+    w_legibility: 0.15
+  amp:
+    amp_episode_seconds: 3.0

@@ -2,4 +2,5 @@
 base: context
 description: context-track with legibility and precision paid over the facing observer's eye weights 0.25, 0.5 and 0.75
 sim:
-  observer_eye_weights: [0.25, 0.5, 0.75]
+  context:
+    observer_eye_weights: [0.25, 0.5, 0.75]

@@ -2,5 +2,6 @@
 base: context-precise.yaml
 description: AMP-fr with 4 distractors per episode, front targets from rest, and a legibility reward (bayes observer, facing)
 sim:
-  w_precision: 0.0
-  precision_ray: rule
+  reward:
+    w_precision: 0.0
+    precision_ray: rule

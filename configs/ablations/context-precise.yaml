@@ -2,4 +2,5 @@
 base: context-aim.yaml
 description: context-plain plus a sharp precision term on the facing observer's reading ray (w_precision 0.25, sd 10 deg)
 sim:
-  observe_aim: false
+  observation:
+    observe_aim: false

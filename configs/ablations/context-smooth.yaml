@@ -2,4 +2,5 @@
 base: context-hold.yaml
 description: context-hold with a 4-frame discriminator (amp_frames 4)
 sim:
-  amp_frames: 4
+  amp:
+    amp_frames: 4

@@ -2,4 +2,5 @@
 base: context
 description: context-precise plus a task onset of 0.5 s and the aim observation
 sim:
-  w_tracking: 0.0
+  reward:
+    w_tracking: 0.0

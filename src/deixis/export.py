@@ -10,7 +10,7 @@
   (``StateObservation``: the humanoid's forward kinematics and body velocities from qpos and qvel, then
   ``sim.observations``' functions' arithmetic) and returns ``action`` and the ``obs`` it built;
 - ``x.xml``: the MJCF the policy was trained on (its physics timestep, and the PD damping moved out of the
-  torque limits as ``SimConfig.pd_unclamped_damping`` says);
+  torque limits as ``SimConfig.physics.pd_unclamped_damping`` says);
 - ``x.onnx.json``: the sidecar: the files, the observation (bodies in order, what each feature is, the
   frames), the start state, the action -> PD target mapping per joint, the control loop and the training record.
 ``examples/drive_onnx.py`` drives the character from the bundle with nothing else.
@@ -155,7 +155,7 @@ def state_observation_module(config, with_phase: bool, context_objects: int, aim
                                                                           dtype=torch.float64))
             for name in ("eye", *(f"{hand}_fingertip" for hand in HANDS))}
     arms = [h.hand_bodies(hand) for hand in HANDS]  # (elbow, wrist) per hand
-    rule = config.pointing_rule
+    rule = config.reward.pointing_rule
 
     def rotate(rot, v):  # (N, 3, 3) @ (N, 3) or a constant (3,)
         return (rot @ (v if v.dim() == 2 else v.expand(rot.shape[0], 3))[..., None])[..., 0]
@@ -236,9 +236,9 @@ def _state_graph_module(policy, config):
     from deixis.sim.observations import observation_layout
 
     layout = policy.obs_layout
-    observe = state_observation_module(config, "phase" in layout, config.context_objects or 0, "aim" in layout)
+    observe = state_observation_module(config, "phase" in layout, config.context.context_objects or 0, "aim" in layout)
     actor = _graph_module(policy)
-    assert list(observation_layout("phase" in layout, config.context_objects or 0, "aim" in layout)) == list(layout)
+    assert list(observation_layout("phase" in layout, config.context.context_objects or 0, "aim" in layout)) == list(layout)
 
     class StatePolicy(nn.Module):
         def __init__(self) -> None:
@@ -257,13 +257,13 @@ def state_inputs(policy, config) -> list[str]:
     names = ["qpos", "qvel", "target", "hand"]
     if "phase" in policy.obs_layout:
         names.append("phase")
-    if config.context_objects:
+    if config.context.context_objects:
         names += ["context", "context_mask"]
     return names
 
 
 def trained_mjcf(config) -> str:
-    """The humanoid's MJCF with the physics the policy trained under: ``SimConfig.timestep`` and the share of
+    """The humanoid's MJCF with the physics the policy trained under: ``SimConfig.physics.timestep`` and the share of
     PD damping moved out of the torque limits (``sim.physics.move_damping_out_of_torque_limits``)."""
     import re
 
@@ -272,7 +272,7 @@ def trained_mjcf(config) -> str:
     from deixis.body import asset_xml
 
     xml = asset_xml()
-    fraction = config.pd_unclamped_damping or 0.0
+    fraction = config.physics.pd_unclamped_damping or 0.0
     if fraction:  # MjSpec writes numbers to 6 digits; without moved damping the asset's own text is kept
         spec = mujoco.MjSpec.from_string(xml)
         joints = {j.name: j for j in spec.joints}
@@ -282,7 +282,7 @@ def trained_mjcf(config) -> str:
             actuator.biasprm[2] = -(1.0 - fraction) * kv
         spec.compile()
         xml = spec.to_xml()
-    return re.sub(r'(<option\b[^>]*\btimestep=")[^"]*"', lambda m: f'{m[1]}{config.timestep!r}"', xml, count=1)
+    return re.sub(r'(<option\b[^>]*\btimestep=")[^"]*"', lambda m: f'{m[1]}{config.physics.timestep!r}"', xml, count=1)
 
 
 def action_mapping(policy) -> dict[str, Any]:
@@ -293,9 +293,9 @@ def action_mapping(policy) -> dict[str, Any]:
 
     config = SimConfig.from_stored(policy.sim_config)
     h = humanoid()
-    amap = ActionMap(config.action_widen)
+    amap = ActionMap(config.physics.action_widen)
     lo, hi = h.joint_ranges[:, 0], h.joint_ranges[:, 1]
-    margin = config.action_widen * (hi - lo)
+    margin = config.physics.action_widen * (hi - lo)
     joints = [{"name": name, "rest": float(amap.rest[i]), "half_width": float(amap.half_width[i]),
                "lo": float(lo[i]), "hi": float(hi[i]), "margin": float(margin[i])}
               for i, name in enumerate(h.joint_names)]
@@ -304,7 +304,7 @@ def action_mapping(policy) -> dict[str, Any]:
         "meaning": "normalised PD targets of the 28 hinge joints, in joint order; action 0 is the standing rest pose",
         "target": "target = clip(rest + action * half_width, lo - margin, hi + margin), radians; "
                   "half_width = (hi - lo) / 2 + margin, margin = action_widen * (hi - lo)",
-        "action_widen": float(config.action_widen),
+        "action_widen": float(config.physics.action_widen),
         "joints": joints,
     }, config
 
@@ -332,8 +332,8 @@ def describe(policy, onnx_name: str) -> dict[str, Any]:
                     "target": (["batch", 3], "the target, world frame (m)"),
                     "hand": (["batch", 2], f"one-hot pointing hand, order {list(HANDS)}"),
                     "phase": (["batch", 1], "control steps taken x control_dt / episode seconds, clipped to [0, 1]"),
-                    "context": (["batch", config.context_objects, 3], "distractors, world frame (m)"),
-                    "context_mask": (["batch", config.context_objects], "1 for a distractor in its slot, 0 for an "
+                    "context": (["batch", config.context.context_objects, 3], "distractors, world frame (m)"),
+                    "context_mask": (["batch", config.context.context_objects], "1 for a distractor in its slot, 0 for an "
                                                                        "empty slot")}
     rest = h.qpos(*h.standing_root(), h.rest_pose())
     return {
@@ -379,13 +379,13 @@ def describe(policy, onnx_name: str) -> dict[str, Any]:
                 "hand": f"one-hot pointing hand, order {list(HANDS)}",
                 "context": "per slot: the distractor minus the root's position, rotated by H, times the mask bit; "
                            "then the mask bit",
-                "aim": f"pointing rule {config.pointing_rule}: the unit ray origin -> tip "
-                       f"({'elbow -> wrist bodies' if config.pointing_rule == 'forearm' else 'site eye -> site <hand>_fingertip'}) "
+                "aim": f"pointing rule {config.reward.pointing_rule}: the unit ray origin -> tip "
+                       f"({'elbow -> wrist bodies' if config.reward.pointing_rule == 'forearm' else 'site eye -> site <hand>_fingertip'}) "
                        "then the unit direction tip -> target, both rotated by H (a zero vector stays zero)",
             },
             "heading": "H = [[c, s, 0], [-s, c, 0], [0, 0, 1]] with c, s the cosine and sine of "
                        "yaw = atan2(R[1, 0], R[0, 0]) of the root's rotation R: world vectors into the heading frame",
-            "pointing_rule": config.pointing_rule,
+            "pointing_rule": config.reward.pointing_rule,
             "sites": {name: {"body": h.body_names[int(h.model.site_bodyid[h.site(name)]) - 1],
                              "pos": [float(v) for v in h.model.site_pos[h.site(name)]]}
                       for name in ("eye", *(f"{hand}_fingertip" for hand in HANDS))},
@@ -393,13 +393,13 @@ def describe(policy, onnx_name: str) -> dict[str, Any]:
         },
         "action": action,
         "control": {"rate_hz": round(1.0 / config.control_dt, 6), "control_dt_s": config.control_dt,
-                    "physics_timestep_s": config.timestep, "substeps": config.substeps,
+                    "physics_timestep_s": config.physics.timestep, "substeps": config.physics.substeps,
                     "pd": f"the targets are held for substeps physics steps of MuJoCo's position actuators "
                           f"({files['mjcf']}, the humanoid's MJCF with this timestep); a fraction pd_unclamped_damping "
                           "of each actuator's kv acts as joint damping outside its torque limit (moved in the MJCF)",
                     "loop": "from start: each control step, action = graph(state); MjData.ctrl = the PD targets of "
                             "the action; mj_step substeps times",
-                    "pd_unclamped_damping": config.pd_unclamped_damping},
+                    "pd_unclamped_damping": config.physics.pd_unclamped_damping},
         "policy": {
             "experiment": policy.name, "source": policy.source, "mode": config.mode,
             "samples": meta.get("samples"), "iterations": meta.get("iterations"), "seed": meta.get("seed"),
@@ -458,7 +458,7 @@ def _export_state_graph(policy, config, path: Path, info: dict) -> None:
     import torch
 
     names = state_inputs(policy, config)
-    k = config.context_objects or 0
+    k = config.context.context_objects or 0
     shapes = {"qpos": (1, 35), "qvel": (1, 34), "target": (1, 3), "hand": (1, 2), "phase": (1, 1),
               "context": (1, k, 3), "context_mask": (1, k)}
     example = tuple(torch.zeros(shapes[n], dtype=torch.float64) for n in names)

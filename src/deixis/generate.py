@@ -247,7 +247,7 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
     if holding.any():
         if not observes_withdrawal(policy):
             raise DeixisError(f"--hold: policy {policy.name} was not trained to retract (it does not observe the "
-                              "target's withdrawal, sim.observe_withdrawal); leave out --hold or use a policy "
+                              "target's withdrawal, sim.observation.observe_withdrawal); leave out --hold or use a policy "
                               "trained with it")
         for i in np.flatnonzero(holding):
             phases = measure_phases(qpos_clip(roll.qpos[i], 1.0 / roll.dt), requests[i].hand)

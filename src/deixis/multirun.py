@@ -7,7 +7,7 @@ so a run continues from its checkpoint exactly as ``deixis train --resume`` cont
 handling: a worker that dies mid-run has its task retried by Ray (``MAX_RETRIES``), and the retry resumes the
 folder's checkpoint, which the trainer makes bit-identical to an uninterrupted run. A run's numbers must not
 depend on where it runs, so each takes a fixed number of CPUs (``cpus``): a config's "all CPUs" thread counts
-(``train.update_threads`` and ``sim.nthread`` of 0) become that number, whatever the worker's machine has.
+(``train.update_threads`` and ``sim.physics.nthread`` of 0) become that number, whatever the worker's machine has.
 
 The summary over runs (``runs.json``) gives each end-of-training metric's mean, sd, median, p90, n and the
 Student-t 95% interval of its mean over the runs (``evaluation.protocol.seed_stats``).
@@ -116,12 +116,15 @@ def with_settings(exp: Experiment, settings: dict[str, Any], where: str) -> Expe
     """The experiment with ``section.key`` settings replaced, checked as a config file is checked."""
     d = exp.to_dict()
     for key, value in settings.items():
-        section, _, name = key.partition(".")
-        if not isinstance(d.get(section), dict) or name not in d[section]:
+        *path, name = key.split(".")
+        node = d
+        for part in path:
+            node = node.get(part) if isinstance(node, dict) else None
+        if not path or not isinstance(node, dict) or name not in node or isinstance(node[name], dict):
             known = ", ".join(k for k, v in d.items() if isinstance(v, dict))
             raise DeixisError(f"{where}: {key} is not a setting of the experiment (sections: {known}; keys as in "
-                              "its YAML file)")
-        d[section][name] = value
+                              "its YAML file, e.g. sim.reward.w_task)")
+        node[name] = value
     return Experiment.from_dict(d, where)
 
 
@@ -131,8 +134,8 @@ def with_fixed_threads(exp: Experiment, cpus: int) -> Experiment:
     settings = {}
     if exp.train.update_threads == 0:
         settings["train.update_threads"] = cpus
-    if exp.sim.nthread == 0:
-        settings["sim.nthread"] = cpus
+    if exp.sim.physics.nthread == 0:
+        settings["sim.physics.nthread"] = cpus
     return with_settings(exp, settings, f"experiment {exp.name}") if settings else exp
 
 

@@ -307,7 +307,7 @@ class BrowserViewer:
         s = self.session
         state = "fell, restarting" if s.fell else s.state
         x, y, z = s.target
-        return (f"**{s.policy.name}**, {s.hand} hand, {state}  \n"
+        return (f"**{s.policy.name}**, {s.goal.hand} hand, {state}  \n"
                 f"target ({x:.2f}, {y:.2f}, {z:.2f}) m  \n"
                 f"{angle_label(s.rule)} **{np.degrees(s.angle):.1f}°**  \n"
                 f"pointing reward **{s.reward:.3f}** (best {s.best_reward:.3f})" + (f"  \n{s.note}" if s.note else ""))

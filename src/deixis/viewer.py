@@ -54,7 +54,7 @@ class LiveSession:
     """One humanoid driven by ``policy`` from the rest pose toward the current goal. An episode lasts
     ``episode_s``; it then holds ``hold_s`` and starts again. Keys (``handle_key``) change goal, hand or pause;
     ``set_target`` (any thread) gives a new goal. For a policy that sees the target's withdrawal
-    (``sim.observe_withdrawal``), ``withdraw`` (any thread; the Delete key) withdraws the target of the running
+    (``sim.observation.observe_withdrawal``), ``withdraw`` (any thread; the Delete key) withdraws the target of the running
     episode: the character retracts to rest; a new target (or a restart) makes one stand again.
 
     With ``follow=True`` (the browser viewer) a new target changes the goal of the running episode in place, so

@@ -78,9 +78,10 @@ def policy_lines(policy) -> list[str]:
     """Summary lines of a policy file: its training, the record of how it was made, and what evaluation's
     held-out guard knows of its targets."""
     from deixis.pointing import RULE_RAYS, rule_label
+    from deixis.sim.config import recorded
 
     meta = policy.meta
-    sim = meta.get("sim_config", {})
+    sim = recorded(meta.get("sim_config", {}))  # what the file recorded, flat or by section
     record = meta.get("training")
     lines = [f"  experiment {meta.get('experiment', '?')}",
              f"  trained    {meta.get('samples', '?'):,} samples, {meta.get('iterations', '?')} iterations, "

@@ -32,6 +32,7 @@ def run(args: argparse.Namespace) -> int:
     from deixis.evaluation.single import default_hand, parse_distractors, parse_duration, parse_target, point
     from deixis.pointing import RULE_RAYS, angle_label, rule_label
     from deixis.rl.policy import default_policy_name, load_policy
+    from deixis.sim.config import recorded
 
     target = parse_target(args.target)
     duration = parse_duration(args.duration)
@@ -44,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(f"policy {result.policy}, {result.hand} hand, target ({', '.join(f'{v:.2f}' for v in result.target)}) m")
         rule = result.pointing_rule
-        variant = policy.sim_config.get("pointing_variant", "paper")
+        variant = recorded(policy.sim_config).get("pointing_variant", "paper")
         top = "0.632" if variant == "paper" else "1"
         print(f"  pointing rule: {rule_label(rule)} (the ray {RULE_RAYS[rule]})")
         print(f"  best pointing reward r_max = {result.r_max:.3f} "

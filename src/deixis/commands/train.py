@@ -26,7 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=seed, default=None, help="random seed (default: the config's train.seed)")
     add_budget_arguments(p)
     p.add_argument("--sim-threads", type=int, default=None,
-                   help="MuJoCo threads (sim.nthread; 0 = all CPUs); results do not depend on it")
+                   help="MuJoCo threads (sim.physics.nthread; 0 = all CPUs); results do not depend on it")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_multirun_arguments(p, seeds_help="train these seeds, e.g. 0-4 or 0,3,7: as Ray tasks when Ray is installed, "
                                          "otherwise one after another")
@@ -134,7 +134,7 @@ def run_many(args: argparse.Namespace, grid: list[dict], kind: str = "seeds") ->
     if args.samples is not None:
         extra["train.total_samples"] = args.samples
     if getattr(args, "sim_threads", None) is not None:
-        extra["sim.nthread"] = args.sim_threads
+        extra["sim.physics.nthread"] = args.sim_threads
     command = command_line()
     points = []
     for settings in grid:

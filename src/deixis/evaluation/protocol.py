@@ -18,7 +18,7 @@ from deixis.motion.clip import MotionClip
 from deixis.pointing import (QUADRANTS, RULES, pointing_angle, pointing_reward, pose_pointing_angle, quadrant,
                              rule_label)
 from deixis.sim import SimConfig
-from deixis.sim.config import CONTROL_HZ  # the one source of the control rate; re-exported here
+from deixis.sim.config import CONTROL_HZ, recorded  # CONTROL_HZ: the one source of the control rate
 from deixis.sim.goals import in_space
 from deixis.stats import mean_sd, robust_stats
 
@@ -150,7 +150,7 @@ def heldout_status(policy: Policy, episodes: list[EvalEpisode]) -> HeldoutStatus
     """Classify each episode's target against what ``policy`` saw in training (``meta["train_targets"]`` and the
     goal settings of ``meta["sim_config"]``: ``target_source`` "region" with its ``target_region`` box, or
     "space" with its azimuth x distance x height (``deixis.sim.goals``), and ``target_jitter``, the side of the cube each clip target was jittered in)."""
-    meta, sim = policy.meta, policy.meta.get("sim_config", {})
+    meta, sim = policy.meta, recorded(policy.meta.get("sim_config", {}))
     missing = [k for k in ("train_targets",) if k not in meta] + [
         k for k in ("target_source", "target_region", "target_jitter") if k not in sim]
     train = train_targets(policy)
@@ -158,8 +158,8 @@ def heldout_status(policy: Policy, episodes: list[EvalEpisode]) -> HeldoutStatus
     region = np.asarray(sim["target_region"], float) if sim.get("target_source") == "region" else None
     space = None
     if sim.get("target_source") == "space":
-        cfg = SimConfig.from_dict({k: sim[k] for k in SPACE_KEYS if k in sim})  # defaults where not recorded
-        space = (cfg.target_azimuth_deg, cfg.target_distance, cfg.target_height)
+        cfg = SimConfig().with_updates(**{k: sim[k] for k in SPACE_KEYS if k in sim})  # defaults where not recorded
+        space = (cfg.goal.target_azimuth_deg, cfg.goal.target_distance, cfg.goal.target_height)
     status = []
     for ep in episodes:
         offsets = np.abs(train - ep.target)
@@ -260,13 +260,13 @@ def apex_index(fingertip: np.ndarray) -> int:
 
 def context_slots(policy: Policy) -> int:
     """How many distractors ``policy`` observes (0: it never sees the scene)."""
-    return int(policy.sim_config.get("context_objects", 0) or 0)
+    return int(recorded(policy.sim_config).get("context_objects", 0) or 0)
 
 
 def policy_rule(policy: Policy) -> str:
     """The pointing rule ``policy`` trained under, and is measured and drawn under (one of ``pointing.RULES``);
     a policy file from before rules were chosen trained under the forearm rule."""
-    return policy.sim_config.get("pointing_rule", "forearm")
+    return recorded(policy.sim_config).get("pointing_rule", "forearm")
 
 
 def policy_env(policy: Policy, num_envs: int, nthread: int = 1):
@@ -296,7 +296,7 @@ def reset_at_rest(env, targets: np.ndarray, hands: list[str], durations: np.ndar
 
 def observes_withdrawal(policy: Policy) -> bool:
     """Whether ``policy`` sees the target's withdrawal (and so can be asked to retract)."""
-    return bool(policy.sim_config.get("observe_withdrawal", False))
+    return bool(recorded(policy.sim_config).get("observe_withdrawal", False))
 
 
 def _rule_angles(env, body_pos: np.ndarray, targets: np.ndarray, hands: list[str]) -> dict[str, np.ndarray]:

@@ -15,7 +15,7 @@ target stands among distractors? (docs/design.md, "Referential accuracy").
 - **Scenes**: per target and separation (5, 10, 20, 40 degrees as seen from the rest pose's eye) K = 4
   distractors evenly spread around the eye -> target axis at distances jittered +-10% (``deixis.context``),
   seeded per target and separation; every row (policies, ground truth) is judged on the same scenes. A
-  policy that observes distractors (``sim.context_objects`` > 0) is rolled out once per separation with that
+  policy that observes distractors (``sim.context.context_objects`` > 0) is rolled out once per separation with that
   scene's distractors in its observation, and judged on the pose it holds in view of them; a policy blind to
   the scene is rolled out once and its one pose judged against every scene.
 - **Observers**: ``arm``, ``eye``, ``bayes`` (``deixis.observer``, literature defaults) from one viewpoint

@@ -104,7 +104,7 @@ def parse_distractors(values: list[list[float]] | None, policy: Policy, target: 
     if values:
         if slots == 0:
             raise DeixisError(f"policy {policy.name!r} does not observe distractors (it trained without them); "
-                              "drop --distractor, or use a policy trained with sim.context_objects, e.g. context")
+                              "drop --distractor, or use a policy trained with sim.context.context_objects, e.g. context")
         objects = np.asarray(values, float)
         if not np.all(np.isfinite(objects)):
             raise DeixisError("--distractor needs three finite numbers X Y Z in metres")

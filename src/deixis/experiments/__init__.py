@@ -1,7 +1,8 @@
 """Named experiment configurations (YAML files beside this module) and their loader with validation.
 
 An experiment has five sections; every key is optional and defaults to the dataclass field of the same name:
-``data`` (``DataConfig``: which reference clips), ``sim`` (``deixis.sim.SimConfig``), ``ppo``
+``data`` (``DataConfig``: which reference clips), ``sim`` (``deixis.sim.SimConfig``, nested by section: ``mode``,
+``physics``, ``episode``, ``reward``, ``goal``, ``context``, ``observation``, ``amp``), ``ppo``
 (``deixis.rl.ppo.PPOConfig``), ``amp`` (``deixis.rl.amp.AMPConfig``, used in sim mode ``amp``) and ``train``
 (``TrainConfig``: envs, rollout length, sample budget, checkpoints, seed). ``load_experiment("dm32")`` reads a
 bundled file; a path to any YAML file works too (the ablations in the repository's ``configs/ablations/``).

@@ -5,14 +5,19 @@ data:
   selection: amp_fr
 sim:
   mode: amp
-  nthread: 0  # MuJoCo batch threads: 0 = all CPUs
-  w_style: 0.5
-  w_task: 0.5
-  w_tracking: 0.0  # the tracking term off (docs/design.md D29)
-  rsi_probability: 0.9
-  target_source: clip
-  amp_frames: 2
-  amp_episode_seconds: 2.0  # raise, then keep pointing: the references end at the apex, the task goes on
+  physics:
+    nthread: 0  # MuJoCo batch threads: 0 = all CPUs
+  episode:
+    rsi_probability: 0.9
+  reward:
+    w_style: 0.5
+    w_task: 0.5
+    w_tracking: 0.0  # the tracking term off (docs/design.md D29)
+  goal:
+    target_source: clip
+  amp:
+    amp_frames: 2
+    amp_episode_seconds: 2.0  # raise, then keep pointing: the references end at the apex, the task goes on
 ppo:
   actor_hidden: [512, 256]
   critic_hidden: [512, 256]

@@ -4,13 +4,17 @@ description: point anywhere around the character; the bundled policy (anywhere-p
 data:
   selection: anywhere
 sim:
-  rsi_probability: 0.5
-  pointing_rule: eye_fingertip
-  w_precision: 0.3
-  target_source: space
-  target_jitter: 0.2
-  hand: side
-  observe_aim: true
+  episode:
+    rsi_probability: 0.5
+  reward:
+    pointing_rule: eye_fingertip
+    w_precision: 0.3
+  goal:
+    target_source: space
+    target_jitter: 0.2
+    hand: side
+  observation:
+    observe_aim: true
 train:
   total_samples: 6_000_000
   update_threads: 1

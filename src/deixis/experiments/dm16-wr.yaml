@@ -2,5 +2,6 @@
 base: dm16
 description: DeepMimic on 16 front clips with the pointing task reward (0.7 / 0.3)
 sim:
-  w_tracking: 0.7
-  w_task: 0.3
+  reward:
+    w_tracking: 0.7
+    w_task: 0.3

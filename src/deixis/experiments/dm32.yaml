@@ -5,11 +5,15 @@ data:
   selection: dm32
 sim:
   mode: deepmimic
-  nthread: 0  # MuJoCo batch threads: 0 = all CPUs
-  w_tracking: 1.0
-  w_task: 0.0
-  rsi_probability: 0.9
-  target_source: clip
+  physics:
+    nthread: 0  # MuJoCo batch threads: 0 = all CPUs
+  episode:
+    rsi_probability: 0.9
+  reward:
+    w_tracking: 1.0
+    w_task: 0.0
+  goal:
+    target_source: clip
 ppo:
   actor_hidden: [512, 256]
   critic_hidden: [512, 256]

@@ -5,9 +5,11 @@ data:
   selection: dm4
 sim:
   mode: deepmimic
-  nthread: 0  # MuJoCo batch threads: 0 = all CPUs
-  w_tracking: 0.7
-  w_task: 0.3
+  physics:
+    nthread: 0  # MuJoCo batch threads: 0 = all CPUs
+  reward:
+    w_tracking: 0.7
+    w_task: 0.3
 ppo:
   actor_hidden: [64, 64]
   critic_hidden: [64, 64]

@@ -5,7 +5,8 @@ API (stable):
 
 ``PointingVecEnv(num_envs, clips=None, config=None, autoreset=True)`` -- a gymnasium ``VectorEnv``.
   ``clips`` is a plain ``list[MotionClip]`` (reference clips, e.g. ``Dataset.selection_clips("dm16")``);
-  ``config`` a ``SimConfig`` or a dict of its fields. Spaces: ``single_action_space`` Box[-1, 1]^28,
+  ``config`` a ``SimConfig`` or a dict of its ``mode`` and sections (``physics``, ``episode``, ``reward``, ``goal``,
+  ``context``, ``observation``, ``amp``). Spaces: ``single_action_space`` Box[-1, 1]^28,
   ``single_observation_space`` Box(D,) float32 (``layout`` names its slices).
   ``reset(seed=None, options=None) -> (obs (N, D), info)``; ``step(actions (N, 28)) -> (obs, reward (N,),
   terminated (N,), truncated (N,), info)``.

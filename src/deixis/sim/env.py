@@ -4,7 +4,7 @@
 Hot path per ``step``: actions -> PD targets, one batched physics call, then observations, rewards and
 terminations for all envs as numpy array operations. Only the resets of finished envs sample per env.
 
-Context (``SimConfig.context_objects`` K > 0, off by default): each episode draws K distractors around its
+Context (``SimConfig.context.context_objects`` K > 0, off by default): each episode draws K distractors around its
 target (``deixis.context``), observed in K slots after the goal and, with ``w_legibility`` > 0, rewarded
 through the ``bayes`` observer's legibility of the target among them (``rewards.legibility_reward``'s number).
 """
@@ -76,12 +76,12 @@ class ActionMap:
 
 
 def make_physics(n: int, config: SimConfig) -> Physics:
-    """The batched physics of ``config.backend``: MuJoCo's C engine, or MuJoCo Warp (``deixis.sim.warp_physics``)."""
-    if config.backend == "warp":
+    """The batched physics of ``config.physics.backend``: MuJoCo's C engine, or MuJoCo Warp (``deixis.sim.warp_physics``)."""
+    if config.physics.backend == "warp":
         from deixis.sim.warp_physics import WarpPhysics
 
-        return WarpPhysics(n, config.timestep, config.substeps, config.pd_unclamped_damping)
-    return BatchPhysics(n, config.timestep, config.substeps, config.nthread, config.pd_unclamped_damping)
+        return WarpPhysics(n, config.physics.timestep, config.physics.substeps, config.physics.pd_unclamped_damping)
+    return BatchPhysics(n, config.physics.timestep, config.physics.substeps, config.physics.nthread, config.physics.pd_unclamped_damping)
 
 
 def _broadcast_rows(value: Any, n: int, width: int | None = None) -> np.ndarray:
@@ -113,12 +113,12 @@ class PointingVecEnv(VectorEnv):
         self.autoreset = autoreset
         self.with_phase = cfg.mode == "deepmimic"
         self.reference = ReferenceBank(list(clips)) if clips else None
-        self.actions = ActionMap(cfg.action_widen)
+        self.actions = ActionMap(cfg.physics.action_widen)
         self.physics = make_physics(num_envs, cfg)
         self.control_dt = cfg.control_dt
-        self.n_context = cfg.context_objects
-        self.layout = observation_layout(self.with_phase, self.n_context, cfg.observe_aim, cfg.observe_withdrawal)
-        dim = observation_dim(self.with_phase, self.n_context, cfg.observe_aim, cfg.observe_withdrawal)
+        self.n_context = cfg.context.context_objects
+        self.layout = observation_layout(self.with_phase, self.n_context, cfg.observation.observe_aim, cfg.observation.observe_withdrawal)
+        dim = observation_dim(self.with_phase, self.n_context, cfg.observation.observe_aim, cfg.observation.observe_withdrawal)
         self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (dim,), np.float32)
         self.single_action_space = gym.spaces.Box(-1.0, 1.0, (humanoid().joint_ranges.shape[0],), np.float32)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
@@ -137,10 +137,10 @@ class PointingVecEnv(VectorEnv):
         self.ref_time = np.zeros(n)  # reference clock (s, clip time)
         self.elapsed = np.zeros(n)  # time since the episode's reset (s)
         # When, on the elapsed clock, the movement toward the current target began (s): at the reset, or for a
-        # clip's own target at the clip's frame 0 (before the reset for an RSI start); sim.task_onset_s counts
+        # clip's own target at the clip's frame 0 (before the reset for an RSI start); sim.reward.task_onset_s counts
         # from it.
         self.movement_start = np.zeros(n)
-        self.own_target = np.zeros(n, dtype=bool)  # the env points at its clip's own target (sim.w_tracking pays)
+        self.own_target = np.zeros(n, dtype=bool)  # the env points at its clip's own target (sim.reward.w_tracking pays)
         self.episode_len = np.ones(n)
         self.withdraw_at = np.full(n, np.inf)  # elapsed time (s) at which the target is withdrawn; inf = never
         self.target = np.zeros((n, 3))  # world frame
@@ -151,7 +151,7 @@ class PointingVecEnv(VectorEnv):
         self.context_separation = np.full(n, np.nan)  # degrees; NaN for clutter scenes or given objects
         self.physics_failures = 0  # blow-ups since construction
         self._episode_return = np.zeros(n)
-        self._amp_history = np.zeros((n, cfg.amp_frames, AMP_FEATURE_DIM))
+        self._amp_history = np.zeros((n, cfg.amp.amp_frames, AMP_FEATURE_DIM))
         self._obs = np.zeros((n, dim), dtype=np.float32)
 
     # ----- gymnasium API --------------------------------------------------------------------------
@@ -179,8 +179,8 @@ class PointingVecEnv(VectorEnv):
         self.ref_time += self.control_dt
         qpos, qvel = phys.qpos, phys.qvel
         blown = failed | ~np.isfinite(qpos).all(1) | ~np.isfinite(qvel).all(1)
-        blown |= np.abs(np.nan_to_num(qvel, nan=np.inf)).max(1) > cfg.max_joint_speed
-        fell = (phys.non_foot_floor_contact(cfg.contact_margin) | (qpos[:, 2] < cfg.fall_height)) & ~blown
+        blown |= np.abs(np.nan_to_num(qvel, nan=np.inf)).max(1) > cfg.episode.max_joint_speed
+        fell = (phys.non_foot_floor_contact(cfg.episode.contact_margin) | (qpos[:, 2] < cfg.episode.fall_height)) & ~blown
 
         with np.errstate(invalid="ignore", over="ignore"):  # NaN rows (blown up) are scrubbed below
             kin = self._kinematics()
@@ -261,9 +261,9 @@ class PointingVecEnv(VectorEnv):
     def withdraw(self, ids: np.ndarray | None = None) -> np.ndarray:
         """Withdraw the target of envs ``ids`` (all when None) now: a policy that observes the withdrawal
         returns to rest. Returns the recomputed observations (all envs), for the next action."""
-        if not self.config.observe_withdrawal:
+        if not self.config.observation.observe_withdrawal:
             raise DeixisError("withdraw: this environment does not observe the target's withdrawal "
-                              "(sim.observe_withdrawal is false), so a policy could not tell")
+                              "(sim.observation.observe_withdrawal is false), so a policy could not tell")
         ids = np.arange(self.num_envs) if ids is None else np.atleast_1d(np.asarray(ids, int))
         self.withdraw_at[ids] = np.minimum(self.withdraw_at[ids], self.elapsed[ids])
         self._observe(self._kinematics(ids), ids)
@@ -308,10 +308,10 @@ class PointingVecEnv(VectorEnv):
         if self.n_context:
             parts.append(context_observation(kin.body_pos[:, 0], kin.heading, self.context[sel],
                                              self.context_mask[sel]))
-        if self.config.observe_aim:
+        if self.config.observation.observe_aim:
             origin, tip = self._ray(kin, sel)
             parts.append(aim_observation(kin.heading, origin, tip, self.target[sel]))
-        if self.config.observe_withdrawal:
+        if self.config.observation.observe_withdrawal:
             parts.append(self.target_present()[sel, None].astype(float))
         obs = np.concatenate(parts, axis=1)
         if not np.isfinite(obs).all():  # only a blown-up env; its episode ends this step
@@ -324,7 +324,7 @@ class PointingVecEnv(VectorEnv):
         those rows only)."""
         rows = np.arange(len(kin.body_pos))
         hand = self.hand[sel]
-        if self.config.pointing_rule == "forearm":
+        if self.config.reward.pointing_rule == "forearm":
             return kin.body_pos[rows, self._elbow[hand]], kin.body_pos[rows, self._wrist[hand]]
         sites = self.physics.site_pos[sel]
         return sites[:, self._eye], sites[rows, self._fingertip[hand]]
@@ -343,13 +343,13 @@ class PointingVecEnv(VectorEnv):
         kin = self._kinematics() if kin is None else kin
         n = self.num_envs
         origin, tip = self._ray(kin)
-        r_task, angle = rw.pointing_task_reward(origin, tip, self.target, cfg.pointing_variant)
+        r_task, angle = rw.pointing_task_reward(origin, tip, self.target, cfg.reward.pointing_variant)
         # the task pays from its onset on (1 or 0 per env); r_task itself is reported ungated
         paid = 1.0
-        if cfg.task_onset_s > 0:
-            paid = (self.elapsed - self.movement_start >= cfg.task_onset_s - 1e-9).astype(float)
+        if cfg.reward.task_onset_s > 0:
+            paid = (self.elapsed - self.movement_start >= cfg.reward.task_onset_s - 1e-9).astype(float)
         gone = None
-        if cfg.observe_withdrawal:  # once withdrawn, the task pays for the return to rest instead
+        if cfg.observation.observe_withdrawal:  # once withdrawn, the task pays for the return to rest instead
             gone = ~self.target_present()
             paid = paid * ~gone
         terms = {key: np.zeros(n) for key in REWARD_TERMS}
@@ -367,17 +367,17 @@ class PointingVecEnv(VectorEnv):
                 terms = {key: np.where(tracked, value, 0.0) for key, value in terms.items()}
                 r_imit = np.where(tracked, r_imit, 0.0)
         extra = {}
-        observer_precision = cfg.w_precision > 0 and cfg.precision_ray == "observer"
+        observer_precision = cfg.reward.w_precision > 0 and cfg.reward.precision_ray == "observer"
         if self.n_context or observer_precision:  # the reading ray's angles to target (column 0) and distractors
             pose = Pose(kin.body_pos, kin.body_rot, phys.site_pos, None)
             objects = self.target[:, None] if not self.n_context else np.concatenate(
                 [self.target[:, None], self.context], axis=1)
             # one reading per eye weight the observer terms average over (the viewpoint's own when none given)
-            readings = [rw.reading_angles(pose, self.hand, objects, cfg.context_viewpoint, w)
-                        for w in (cfg.observer_eye_weights or (None,))]
-        if cfg.w_precision > 0:
-            precise = (np.mean([rw.precision_reward(r[:, 0], cfg.precision_sd_deg) for r in readings], axis=0)
-                       if observer_precision else rw.precision_reward(angle, cfg.precision_sd_deg))
+            readings = [rw.reading_angles(pose, self.hand, objects, cfg.context.context_viewpoint, w)
+                        for w in (cfg.context.observer_eye_weights or (None,))]
+        if cfg.reward.w_precision > 0:
+            precise = (np.mean([rw.precision_reward(r[:, 0], cfg.reward.precision_sd_deg) for r in readings], axis=0)
+                       if observer_precision else rw.precision_reward(angle, cfg.reward.precision_sd_deg))
             extra["reward_precision"] = precise
         if self.n_context:  # legibility among the target and the distractors (logged even at weight 0)
             legible = np.mean([rw.legibility_from_angles(r, self.context_mask) for r in readings], axis=0)
@@ -385,7 +385,7 @@ class PointingVecEnv(VectorEnv):
         if gone is not None:
             wrist = kin.body_pos[np.arange(n), self._wrist[self.hand]] - kin.body_pos[:, 0]
             rel = to_frame(kin.heading, wrist[:, None])[:, 0]
-            rest = rw.rest_reward(rel, self._rest_wrist[self.hand], cfg.rest_scale)
+            rest = rw.rest_reward(rel, self._rest_wrist[self.hand], cfg.reward.rest_scale)
             extra["reward_rest"] = rest
         values = {"reward_imitation": r_imit, "reward_pointing": r_task, **extra}
         shares = weighted_terms(self.reward_terms, values, {"onset": paid, "withdrawn": gone})
@@ -399,15 +399,15 @@ class PointingVecEnv(VectorEnv):
         # The pelvis's world angular velocity is the free joint's (body-frame) one rotated into the world.
         sim_vel = joint_velocity_vector(kin.angvel[:, 0], phys.qvel[:, 6:])
         terms = {
-            "reward_pose": rw.pose_reward(joint_rotations(kin.body_rot), ref.joint_rot[rows], cfg.pose_scale),
-            "reward_velocity": rw.velocity_reward(sim_vel, ref.joint_vel[rows], cfg.velocity_scale),
+            "reward_pose": rw.pose_reward(joint_rotations(kin.body_rot), ref.joint_rot[rows], cfg.reward.pose_scale),
+            "reward_velocity": rw.velocity_reward(sim_vel, ref.joint_vel[rows], cfg.reward.velocity_scale),
             "reward_end_effector": rw.end_effector_reward(
                 end_effector_positions(kin.body_pos, kin.heading, END_EFFECTOR_INDICES), ref.end_effectors[rows],
-                cfg.end_effector_scale),
-            "reward_com": rw.com_reward(phys.com, ref.com[rows], cfg.com_scale),
+                cfg.reward.end_effector_scale),
+            "reward_com": rw.com_reward(phys.com, ref.com[rows], cfg.reward.com_scale),
         }
-        weights = {"reward_pose": cfg.pose_weight, "reward_velocity": cfg.velocity_weight,
-                   "reward_end_effector": cfg.end_effector_weight, "reward_com": cfg.com_weight}
+        weights = {"reward_pose": cfg.reward.pose_weight, "reward_velocity": cfg.reward.velocity_weight,
+                   "reward_end_effector": cfg.reward.end_effector_weight, "reward_com": cfg.reward.com_weight}
         return terms, rw.weighted_sum(terms, weights)
 
     def _reset_envs(self, ids: np.ndarray, options: dict[str, Any]) -> None:
@@ -417,7 +417,7 @@ class PointingVecEnv(VectorEnv):
         if unknown:
             raise DeixisError(f"unknown reset option(s) {sorted(unknown)}; known: {', '.join(RESET_OPTIONS)}")
         if "context" in options and not self.n_context:
-            raise DeixisError("reset option context given, but sim.context_objects is 0 (no context slots)")
+            raise DeixisError("reset option context given, but sim.context.context_objects is 0 (no context slots)")
         init = options.get("init")
         if init is not None and init not in INIT_CHOICES:
             raise DeixisError(f"reset option init must be one of {INIT_CHOICES}, got {init!r}")
@@ -439,7 +439,7 @@ class PointingVecEnv(VectorEnv):
             from_ref = np.zeros(n, dtype=bool)
         else:
             from_ref = has_ref.copy()
-            rsi = has_ref & ((init == "rsi") | ((init is None) & (rng.random(n) < cfg.rsi_probability)))
+            rsi = has_ref & ((init == "rsi") | ((init is None) & (rng.random(n) < cfg.episode.rsi_probability)))
             if rsi.any():
                 last = ref.n_frames[clip[rsi]] - 2  # at least one step of reference remains
                 start_time[rsi] = rng.integers(0, last + 1) / ref.fps[clip[rsi]]
@@ -454,11 +454,11 @@ class PointingVecEnv(VectorEnv):
         self.clip_id[ids] = clip
         self.ref_time[ids] = start_time
         self.elapsed[ids] = 0.0
-        length = _broadcast_rows(np.asarray(options.get("duration", cfg.episode_seconds), float), n)
+        length = _broadcast_rows(np.asarray(options.get("duration", cfg.episode.episode_seconds), float), n)
         if has_ref.any():
             remaining = ref.durations[clip[has_ref]] - start_time[has_ref]
-            if cfg.mode == "amp" and cfg.amp_episode_seconds is not None:
-                remaining = np.full(remaining.shape, cfg.amp_episode_seconds)
+            if cfg.mode == "amp" and cfg.amp.amp_episode_seconds is not None:
+                remaining = np.full(remaining.shape, cfg.amp.amp_episode_seconds)
             length[has_ref] = remaining
         self.episode_len[ids] = np.maximum(length, self.control_dt)
         self._episode_return[ids] = 0.0
@@ -479,43 +479,43 @@ class PointingVecEnv(VectorEnv):
         cfg, ref, rng = self.config, self.reference, self._rng
         n = len(clip)
         source = clip.copy()
-        if ref is not None and cfg.target_source == "clip":  # envs without a reference borrow a random clip's
+        if ref is not None and cfg.goal.target_source == "clip":  # envs without a reference borrow a random clip's
             source[source < 0] = rng.integers(len(ref), size=int((source < 0).sum()))
         from_clip = np.zeros(n, dtype=bool)  # which envs took their clip's own target
         if "target" in options:
             target = _broadcast_rows(np.asarray(options["target"], float), n, 3)
         else:
-            if cfg.target_source == "space":  # only envs with a reference may take their clip's target
-                target = sample_space_targets(rng, n, cfg.target_azimuth_deg, cfg.target_distance, cfg.target_height)
+            if cfg.goal.target_source == "space":  # only envs with a reference may take their clip's target
+                target = sample_space_targets(rng, n, cfg.goal.target_azimuth_deg, cfg.goal.target_distance, cfg.goal.target_height)
                 if ref is not None:
-                    from_clip = ref.has_target[source] & (clip >= 0) & (rng.random(n) < cfg.clip_target_fraction)
+                    from_clip = ref.has_target[source] & (clip >= 0) & (rng.random(n) < cfg.goal.clip_target_fraction)
             else:
-                (x0, x1), (y0, y1), (z0, z1) = cfg.target_region
+                (x0, x1), (y0, y1), (z0, z1) = cfg.goal.target_region
                 target = rng.uniform([x0, y0, z0], [x1, y1, z1], size=(n, 3))
-                if cfg.target_source == "clip" and ref is not None:
+                if cfg.goal.target_source == "clip" and ref is not None:
                     from_clip = ref.has_target[source]
             if from_clip.any():
                 target[from_clip] = ref.targets[source[from_clip]]
-            if cfg.target_jitter > 0:  # every target, except the space source's own draws
-                jitter = rng.uniform(-0.5, 0.5, size=(n, 3)) * cfg.target_jitter
-                target += jitter if cfg.target_source != "space" else jitter * from_clip[:, None]
+            if cfg.goal.target_jitter > 0:  # every target, except the space source's own draws
+                jitter = rng.uniform(-0.5, 0.5, size=(n, 3)) * cfg.goal.target_jitter
+                target += jitter if cfg.goal.target_source != "space" else jitter * from_clip[:, None]
         if "hand" in options:
             names = _broadcast_rows(np.asarray(options["hand"], dtype=object), n)
             if any(h not in HANDS for h in names):
                 raise DeixisError(f"reset option hand must be one of {HANDS}")
             hand = np.array([HANDS.index(h) for h in names])
-        elif cfg.hand in HANDS:
-            hand = np.full(n, HANDS.index(cfg.hand))
-        elif cfg.hand == "side":
+        elif cfg.goal.hand in HANDS:
+            hand = np.full(n, HANDS.index(cfg.goal.hand))
+        elif cfg.goal.hand == "side":
             hand = side_hands(target)
-            cross = rng.random(n) < cfg.cross_hand_fraction
+            cross = rng.random(n) < cfg.goal.cross_hand_fraction
             hand = np.where(cross, 1 - hand, hand)
             if from_clip.any():  # a clip's own target keeps the clip's hand (where the clip has one)
                 clip_hand = np.where(from_clip, ref.hand[np.maximum(source, 0)], -1)
                 hand = np.where(clip_hand >= 0, clip_hand, hand)
         else:
             hand = rng.integers(len(HANDS), size=n)
-            if cfg.hand == "clip" and ref is not None:
+            if cfg.goal.hand == "clip" and ref is not None:
                 clip_hand = np.where(source >= 0, ref.hand[np.maximum(source, 0)], -1)
                 hand = np.where(clip_hand >= 0, clip_hand, hand)
         return target, hand, from_clip & (clip >= 0)
@@ -528,17 +528,17 @@ class PointingVecEnv(VectorEnv):
         that configs without withdrawal see the random stream they always saw."""
         cfg, n = self.config, len(ids)
         if "withdraw" in options:
-            if not cfg.observe_withdrawal:
-                raise DeixisError("reset option withdraw given, but sim.observe_withdrawal is false")
+            if not cfg.observation.observe_withdrawal:
+                raise DeixisError("reset option withdraw given, but sim.observation.observe_withdrawal is false")
             at = _broadcast_rows(np.asarray(options["withdraw"], float), n)
             if np.isnan(at).any() or (at < 0).any():
                 raise DeixisError("reset option withdraw must be seconds >= 0 (inf = never)")
             return at
-        if cfg.withdraw_fraction <= 0:
+        if cfg.episode.withdraw_fraction <= 0:
             return np.full(n, np.inf)
         rng = self._rng
-        chosen = rng.random(n) < cfg.withdraw_fraction
-        after = self.movement_start[ids] + rng.uniform(*cfg.withdraw_after_s, size=n)
+        chosen = rng.random(n) < cfg.episode.withdraw_fraction
+        after = self.movement_start[ids] + rng.uniform(*cfg.episode.withdraw_after_s, size=n)
         if self.reference is not None:
             recorded = self.reference.retract_at[np.maximum(clip, 0)] - start_time
             after = np.where(own_target & np.isfinite(recorded), np.maximum(recorded, 0.0), after)
@@ -569,16 +569,16 @@ class PointingVecEnv(VectorEnv):
             mask[:, :m] = True
         else:
             seeds = rng.integers(2**63, size=n)
-            if cfg.context_mode == "separation":
-                separation = rng.choice(np.asarray(cfg.context_separation_deg), size=n)
+            if cfg.context.context_mode == "separation":
+                separation = rng.choice(np.asarray(cfg.context.context_separation_deg), size=n)
             eyes = self.physics.site_pos[ids, self._eye]
             for i in range(n):
-                target, eye, view = self.target[ids[i]], eyes[i], cfg.context_viewpoint
+                target, eye, view = self.target[ids[i]], eyes[i], cfg.context.context_viewpoint
                 hand = HANDS[self.hand[ids[i]]]
-                if cfg.context_mode == "separation":
+                if cfg.context.context_mode == "separation":
                     scene = make_scene(target, separation[i], k, int(seeds[i]), eye=eye, view=view, hand=hand)
                 else:
-                    scene = cluttered_scene(target, n=k, half_size=cfg.context_clutter_half_size,
+                    scene = cluttered_scene(target, n=k, half_size=cfg.context.context_clutter_half_size,
                                             seed=int(seeds[i]), eye=eye, view=view, hand=hand)
                 objects[i] = scene.distractors
             mask[:] = True

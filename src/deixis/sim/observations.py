@@ -5,10 +5,10 @@ Layout of one observation (``observation_layout`` gives the slices):
   15 bodies (90) | body linear velocities (45) | body angular velocities (45) | phase (1, deepmimic only) |
   goal: target position rel. root (3) + one-hot pointing hand (2, order ``HANDS``) | context (``SimConfig.
   context_objects`` K > 0 only): K slots of (distractor position rel. root in the heading frame, mask bit),
-  4 numbers each, zeros in empty slots | aim (``SimConfig.observe_aim`` only, 6): the unit direction of the
+  4 numbers each, zeros in empty slots | aim (``SimConfig.observation.observe_aim`` only, 6): the unit direction of the
   pointing ray (origin -> tip under the pointing rule) and the unit direction tip -> target, both in the
   heading frame; their angle is the pointing angle that the reward scores | withdrawal
-  (``SimConfig.observe_withdrawal`` only, 1): 1 while the target stands, 0 once it is withdrawn (the cue to
+  (``SimConfig.observation.observe_withdrawal`` only, 1): 1 while the target stands, 0 once it is withdrawn (the cue to
   retract).
 """
 

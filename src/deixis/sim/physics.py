@@ -1,5 +1,5 @@
 """Batched physics: N humanoid simulations stepped together on MuJoCo's thread pool (``mujoco.batch``), or on
-MuJoCo Warp (``sim.backend: warp``, ``deixis.sim.warp_physics``) behind the same ``Physics`` interface.
+MuJoCo Warp (``sim.physics.backend: warp``, ``deixis.sim.warp_physics``) behind the same ``Physics`` interface.
 
 ``BatchPhysics`` owns one persistent ``mujoco.batch.Batch`` (one MjData per simulation, GIL released while
 stepping) and exposes live (N, ...) numpy views of the state and of the kinematics the environment reads.
@@ -16,7 +16,7 @@ margin of the plane); that keeps the test vectorised instead of walking each MjD
 PD damping and torque limits: MuJoCo's implicit integrators leave a saturated actuator's kv out of the implicit
 step, so a saturated joint's damping is explicit and its torque flips between the limits from one physics step
 to the next; ``build_model(..., unclamped_damping)`` moves a share of kv to the joint's passive damping, which
-stays implicit (``SimConfig.pd_unclamped_damping``).
+stays implicit (``SimConfig.physics.pd_unclamped_damping``).
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ _NONE = mujoco.mjtStage.mjSTAGE_NONE
 
 def build_model(timestep: float, unclamped_damping: float = 0.0) -> mujoco.MjModel:
     """The humanoid's MjModel with the configured physics timestep and share of PD damping outside the torque
-    limits (``SimConfig.pd_unclamped_damping``); a private copy, the shared one stays."""
+    limits (``SimConfig.physics.pd_unclamped_damping``); a private copy, the shared one stays."""
     model = mujoco.MjModel.from_xml_string(asset_xml())
     model.opt.timestep = timestep
     if unclamped_damping:

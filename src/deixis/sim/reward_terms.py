@@ -42,13 +42,13 @@ def reward_terms(config: SimConfig) -> tuple[RewardTerm, ...]:
     terms = []
     if c.mode != "task":
         terms.append(RewardTerm("tracking", c.tracking_weight, "reward_imitation"))
-    terms += [RewardTerm("task", 1.0 if c.mode == "task" else c.w_task, "reward_pointing", "onset"),
-              RewardTerm("precision", c.w_precision, "reward_precision", "onset"),
-              RewardTerm("legibility", c.w_legibility, "reward_legibility", "onset")]
-    if c.observe_withdrawal:
-        terms.append(RewardTerm("rest", c.w_task + c.w_precision, "reward_rest", "withdrawn"))
+    terms += [RewardTerm("task", 1.0 if c.mode == "task" else c.reward.w_task, "reward_pointing", "onset"),
+              RewardTerm("precision", c.reward.w_precision, "reward_precision", "onset"),
+              RewardTerm("legibility", c.reward.w_legibility, "reward_legibility", "onset")]
+    if c.observation.observe_withdrawal:
+        terms.append(RewardTerm("rest", c.reward.w_task + c.reward.w_precision, "reward_rest", "withdrawn"))
     if c.mode == "amp":
-        terms.append(RewardTerm("style", c.w_style, "reward_style", by_trainer=True))
+        terms.append(RewardTerm("style", c.reward.w_style, "reward_style", by_trainer=True))
     return tuple(terms)
 
 

@@ -8,9 +8,9 @@ positions (hands and feet, relative to the root in the heading frame) and the ce
 reward is ``deixis.pointing``'s, and the two combine as r = w_I r_I + w_G r_G (paper eq. 1; the reward's
 whole list of weighted terms is ``deixis.sim.reward_terms``).
 
-The legibility term (``SimConfig.w_legibility``, off by default) is the ``bayes`` observer's posterior of the
+The legibility term (``SimConfig.reward.w_legibility``, off by default) is the ``bayes`` observer's posterior of the
 target among the target and the episode's distractors (``deixis.observer``), added as w_L * legibility. The
-precision term (``SimConfig.w_precision``, off by default) is a Gaussian in the pointing angle, added as
+precision term (``SimConfig.reward.w_precision``, off by default) is a Gaussian in the pointing angle, added as
 w_P * exp(-(angle / sd)^2 / 2), of the pointing rule's ray or of the observer's reading ray.
 """
 

@@ -1,4 +1,4 @@
-"""The ``sim.backend: warp`` physics: the N humanoids as the worlds of one MuJoCo Warp ``Data`` (``mujoco-warp``,
+"""The ``sim.physics.backend: warp`` physics: the N humanoids as the worlds of one MuJoCo Warp ``Data`` (``mujoco-warp``,
 float32), on Warp's default device (a CUDA GPU where there is one, else the CPU).
 
 It keeps the arrays of ``deixis.sim.physics.Physics`` (state, body poses, velocities, sites) as float64 numpy
@@ -26,8 +26,8 @@ def import_warp():
         import mujoco_warp
         import warp
     except ImportError as err:
-        raise DeixisError(f"sim.backend warp needs MuJoCo Warp ({err.name} is not installed); "
-                          "pip install 'deixis[warp]', or use sim.backend c") from None
+        raise DeixisError(f"sim.physics.backend warp needs MuJoCo Warp ({err.name} is not installed); "
+                          "pip install 'deixis[warp]', or use sim.physics.backend c") from None
     return warp, mujoco_warp
 
 

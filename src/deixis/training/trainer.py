@@ -165,7 +165,7 @@ class Trainer:
         self.ppo = PPO(obs_size, act_size, experiment.ppo)
         self.amp = self.reference = None
         if experiment.uses_amp:
-            self.reference = AMPReferenceSampler(self.clips, self.env.control_dt, experiment.sim.amp_frames)
+            self.reference = AMPReferenceSampler(self.clips, self.env.control_dt, experiment.sim.amp.amp_frames)
             self.amp = AMP(self.reference.dim, experiment.amp, self.reference.feature_scale)
         self.counters = Counters()
         self._stop_requested = False
@@ -218,8 +218,8 @@ class Trainer:
         # Resolved through Experiment, so that an option added since the run started reads as its default (the
         # behaviour the run had), not as a difference.
         stored = _comparable(Experiment.from_dict(state["experiment"], str(self.out / CHECKPOINT_FILE),
-                                                  note_old_keys=False).to_dict())
-        current = _comparable(self.exp.to_dict())
+                                                  note_old_keys=False))
+        current = _comparable(self.exp)
         if stored != current:
             changed = sorted(k for k in stored if stored[k] != current.get(k))
             raise DeixisError(f"{self.out / CHECKPOINT_FILE} was trained with a different configuration "
@@ -376,11 +376,15 @@ class Trainer:
             signal.signal(signal.SIGINT, previous)
 
 
-def _comparable(exp: dict[str, Any]) -> dict[str, Any]:
-    """An experiment dict without what a resumed run may change: budget, evaluation, thread count."""
-    train = {k: v for k, v in exp["train"].items() if k not in ("total_samples", "eval_episodes", "eval_every")}
-    sim = {k: v for k, v in exp["sim"].items() if k != "nthread"}  # results do not depend on threads
-    return {**exp, "train": train, "sim": sim}
+def _comparable(exp: Experiment) -> dict[str, Any]:
+    """An experiment's dict without what a resumed run may change (budget, evaluation, thread count), and with
+    each weight as it acts (``w_tracking`` None reads as its value by mode)."""
+    d = exp.to_dict()
+    train = {k: v for k, v in d["train"].items() if k not in ("total_samples", "eval_episodes", "eval_every")}
+    sim = d["sim"]
+    sim["physics"] = {k: v for k, v in sim["physics"].items() if k != "nthread"}  # results do not depend on it
+    sim["reward"]["w_tracking"] = exp.sim.tracking_weight
+    return {**d, "train": train, "sim": sim}
 
 
 def _postfix(log: dict[str, float]) -> str:
