@@ -2,7 +2,7 @@
 target stands among distractors? (docs/design.md, "Referential accuracy").
 
 - **Targets**: the held-out movements' targets (the ``test`` selection, 12, each with its recorded hand) and
-  targets drawn uniformly from the front region (``SimConfig().target_region``, ``numpy`` seed
+  targets drawn uniformly from the front region (``SimConfig().goal.target_region``, ``numpy`` seed
   ``REGION_SEED``), ``DEFAULT_TARGETS`` in all. Region targets have no recorded movement: policies are rolled
   out from rest to them with the hand on the target's side (``evaluation.single.default_hand``) for
   ``DEFAULT_DURATION_S``; to held-out targets they run for the recorded movement's full duration. The ground
@@ -68,7 +68,7 @@ class RefTarget:
 def region_box() -> np.ndarray:
     from deixis.sim import SimConfig  # the sim's default front region (sim sits below evaluation)
 
-    return np.asarray(SimConfig().target_region, float)
+    return np.asarray(SimConfig().goal.target_region, float)
 
 
 def referential_targets(episodes: list[EvalEpisode], n_targets: int = DEFAULT_TARGETS, seed: int = REGION_SEED,

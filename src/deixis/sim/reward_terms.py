@@ -1,4 +1,5 @@
-"""The reward as one list of named, weighted terms, built once from a ``SimConfig``: r = sum_k w_k g_k r_k.
+"""The reward as one list of named, weighted terms, built once from a ``SimConfig``: r = sum_k w_k g_k r_k
+(the weights are ``sim.reward``'s fields).
 
 Each ``RewardTerm`` names what it weighs, its weight, the info key of its unweighted value r_k (what the
 env reports each step) and its gate g_k (0 or 1 per env). In summing order:
