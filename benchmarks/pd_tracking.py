@@ -1,6 +1,6 @@
 """Plain PD tracking of the reference clips (no learning): does the simulated body complete them upright, and
 with what imitation reward, at the default physics step (1/240 s x 8), at 1/120 s x 4, and at 1/150 s x 5 and
-1/120 s x 4 with half of the PD damping outside the torque limits (``SimConfig.pd_unclamped_damping`` 0.5)?
+1/120 s x 4 with half of the PD damping outside the torque limits (``SimConfig.physics.pd_unclamped_damping`` 0.5)?
 
 Each env starts at its clip's frame 0 (``init="start"``, the reference's own state) and, every control step,
 gets as action the reference's joint angles one control step ahead (``deixis.sim.pd_tracking.track``), as

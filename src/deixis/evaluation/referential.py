@@ -4,7 +4,7 @@ scenes and hold poses, reads them with the observers and returns the results wit
 (``referential_results``); ``evaluation.referential_report`` writes them as JSON, Markdown and figures.
 
 - **Targets**: the held-out movements' targets (the ``test`` selection, 12, each with its recorded hand) and
-  targets drawn uniformly from the front region (``SimConfig().target_region``, ``numpy`` seed
+  targets drawn uniformly from the front region (``SimConfig().goal.target_region``, ``numpy`` seed
   ``REGION_SEED``), ``DEFAULT_TARGETS`` in all. Region targets have no recorded movement: policies are rolled
   out from rest to them with the hand on the target's side (``evaluation.single.default_hand``) for
   ``DEFAULT_DURATION_S``; to held-out targets they run for the recorded movement's full duration. The ground
@@ -17,7 +17,7 @@ scenes and hold poses, reads them with the observers and returns the results wit
 - **Scenes**: per target and separation (5, 10, 20, 40 degrees as seen from the rest pose's eye) K = 4
   distractors evenly spread around the eye -> target axis at distances jittered +-10% (``deixis.context``),
   seeded per target and separation; every row (policies, ground truth) is judged on the same scenes. A
-  policy that observes distractors (``sim.context_objects`` > 0) is rolled out once per separation with that
+  policy that observes distractors (``sim.context.context_objects`` > 0) is rolled out once per separation with that
   scene's distractors in its observation, and judged on the pose it holds in view of them; a policy blind to
   the scene is rolled out once and its one pose judged against every scene.
 - **Observers**: ``arm``, ``eye``, ``bayes`` (``deixis.observer``, literature defaults) from one viewpoint
@@ -67,7 +67,7 @@ class RefTarget:
 def region_box() -> np.ndarray:
     from deixis.sim import SimConfig  # the sim's default front region (sim sits below evaluation)
 
-    return np.asarray(SimConfig().target_region, float)
+    return np.asarray(SimConfig().goal.target_region, float)
 
 
 def referential_targets(episodes: list[EvalEpisode], n_targets: int = DEFAULT_TARGETS, seed: int = REGION_SEED,
