@@ -48,6 +48,7 @@ MODULES = {
     "transforms": ("src/deixis/transforms.py", [PINNED, "tests/test_transforms.py", "tests/test_sim_rewards.py"]),
     "sim/rewards": ("src/deixis/sim/rewards.py", [PINNED, "tests/test_sim_rewards.py", "tests/test_sim_precision.py"]),
     "analysis/segment": ("src/deixis/analysis/segment.py", [PINNED, "tests/test_analysis_segment_frames.py",
+                                                            "tests/test_analysis_segment_walks.py",
                                                             "tests/test_analysis_segment.py", TABLES_I_II]),
     "analysis/metrics": ("src/deixis/analysis/metrics.py", [PINNED, "tests/test_analysis_metrics.py",
                                                             "tests/test_analysis_report.py", TABLES_I_II]),
