@@ -26,9 +26,19 @@ def test_a_backward_walk_settles_into_a_hold_but_never_past_its_bound():
 
 
 def test_a_backward_walk_to_rest_stops_at_the_low_level_or_the_bound():
-    v = np.array([0.0, 0.004, 0.02, 0.2, 1.0, 2.0])
-    assert sg._foot_backward(v, 5, 0.5, 0, low=0.01) == 1
+    v = np.array([0.0, 0.01, 0.02, 0.2, 1.0, 2.0])
+    assert sg._foot_backward(v, 5, 0.5, 0, low=0.01) == 1  # the first frame at or under low
     assert sg._foot_backward(v, 5, 0.5, 3, low=0.01) == 3
+    assert sg._foot_backward(np.array([0.5, 1.0, 2.0]), 2, 1.5, 0, low=0.1) == 0  # above low at the bound
+
+
+def test_a_backward_walk_stops_on_a_plateau_and_at_its_bound_while_above_the_threshold():
+    # Speed at exactly the threshold is above it: the walk goes through the plateau at 1.0 to frame 0.
+    assert sg._foot_backward(np.array([0.3, 1.0, 1.0, 2.0]), 3, 1.0, 0) == 0
+    # Still over the threshold at the bound: the bound, even when the track starts there.
+    v = np.array([0.0, 0.0, 2.0, 2.0, 3.0])
+    assert sg._foot_backward(v, 4, 1.0, 3) == 3
+    assert sg._foot_backward(np.array([3.0, 3.0, 3.0]), 2, 1.0, 0) == 0
 
 
 def test_a_forward_walk_stops_at_the_low_level_or_at_its_bound():
@@ -37,6 +47,17 @@ def test_a_forward_walk_stops_at_the_low_level_or_at_its_bound():
     assert sg._foot_forward(v, 0, 1.5, 3, low=0.1) == 3  # still above it at the bound: the bound
     assert sg._foot_forward(v, 0, 1.5, 5) == 5  # no low: on while it keeps falling
     assert sg._foot_forward(v, 0, 1.5, 4) == 4
+
+
+def test_the_main_stroke_ends_where_speed_first_falls_under_its_fraction_of_the_window_peak():
+    # Window [1, 6]: frame 0 and frame 7 lie outside it, however fast.
+    a = np.array([5.0, 0.0, 1.8, 3.0, 1.6, 0.5, 4.0, 10.0])
+    assert sg.stroke_foot(a, 1, 6, 0.5) == 4  # threshold 2 (half of 4): over it from frame 3, under at 4
+    assert sg.stroke_foot(a, 1, 6, 0.9) == 6  # only the window's last frame is over 3.6: at the latest i1
+    at = np.array([5.0, 0.0, 1.8, 3.0, 2.0, 0.5, 4.0, 10.0])
+    assert sg.stroke_foot(at, 1, 6, 0.5) == 5  # a frame at exactly the threshold is still the stroke
+    first = np.array([5.0, 0.0, 2.0, 0.1, 3.0, 1.6, 4.0, 10.0])
+    assert sg.stroke_foot(first, 1, 6, 0.5) == 3  # the stroke starts at the first frame at the threshold
 
 
 # ----- rest ------------------------------------------------------------------------------------------------------
@@ -107,27 +128,47 @@ def test_runs_below_the_threshold_are_taken_inside_the_window_only():
 
 
 # ----- markers ---------------------------------------------------------------------------------------------------
-def test_the_thorax_frame_faces_from_the_back_markers_to_the_front_ones():
-    # An actor facing +y (turned 90 deg left): CLAV/STRN in front, C7/T10 behind, CLAV/C7 above STRN/T10.
-    marks = {"CLAV": [0, 0.1, 1.45], "STRN": [0, 0.1, 1.3], "C7": [0, -0.1, 1.45], "T10": [0, -0.1, 1.3]}
-    take = MarkerTake(RATE, list(marks), np.array([list(marks.values())] * 3, float))
+#: A thorax leaning 15 deg forward, turned to face +y, at (1, 2, 1.3) in the lab; marker offsets in its own frame
+#: (x forward, z up), not symmetric: the front-back axis is x, the upper-lower one tilts off z until made normal to x.
+LEAN, YAW = np.radians(15.0), np.radians(90.0)
+THORAX_ROT = np.array([[np.cos(YAW), -np.sin(YAW), 0], [np.sin(YAW), np.cos(YAW), 0], [0, 0, 1]]) @ np.array(
+    [[np.cos(LEAN), 0, np.sin(LEAN)], [0, 1, 0], [-np.sin(LEAN), 0, np.cos(LEAN)]])
+THORAX_AT = np.array([1.0, 2.0, 1.3])
+THORAX_LOCAL = {"CLAV": [0.10, 0, 0.12], "STRN": [0.14, 0, -0.08], "C7": [-0.10, 0, 0.14], "T10": [-0.12, 0, -0.10]}
+
+
+def thorax_take(hand_local: np.ndarray) -> MarkerTake:
+    """The thorax above, still, with the right wrist pair (RWRA/RWRB, 4 cm apart) at ``hand_local`` (T, 3) in its
+    frame, and a left finger marker that never moves."""
+    n = len(hand_local)
+    lab = lambda local: THORAX_AT + np.asarray(local, float) @ THORAX_ROT.T  # noqa: E731
+    marks = {k: np.tile(lab(v), (n, 1)) for k, v in THORAX_LOCAL.items()}
+    marks |= {"RWRA": lab(hand_local + [0, 0.02, 0]), "RWRB": lab(hand_local - [0, 0.02, 0]),
+              "LFIN": np.tile(lab([0.0, 0.2, -0.5]), (n, 1))}
+    return MarkerTake(RATE, list(marks), np.stack(list(marks.values()), axis=1))
+
+
+def test_the_thorax_frame_is_the_chests_and_hand_tracks_are_taken_in_it():
+    hand = np.array([[0.0, -0.2, -0.5], [0.3, -0.2, 0.0], [0.5, -0.1, 0.1]])
+    take = thorax_take(hand)
     origin, rot = sg.thorax_frame(take)
-    np.testing.assert_allclose(origin[0], [0, 0, 1.375])
-    np.testing.assert_allclose(rot[0], [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-12)  # columns: fwd, left, up
+    np.testing.assert_allclose(origin, np.tile(THORAX_AT + np.mean(list(THORAX_LOCAL.values()), 0) @ THORAX_ROT.T,
+                                               (3, 1)), atol=1e-12)
+    np.testing.assert_allclose(rot, np.tile(THORAX_ROT, (3, 1, 1)), atol=1e-12)  # columns: forward, left, up
+    tracks = sg.marker_hand_tracks(take)
+    centre = np.mean(list(THORAX_LOCAL.values()), 0)
+    np.testing.assert_allclose(tracks["right"], hand - centre, atol=1e-12)  # the wrist pair's centre
+    np.testing.assert_allclose(tracks["left"], np.tile([0.0, 0.2, -0.5] - centre, (3, 1)), atol=1e-12)
+    world = sg.marker_hand_tracks(take, frame="world")
+    np.testing.assert_allclose(world["right"], THORAX_AT + hand @ THORAX_ROT.T, atol=1e-12)
+    # Markers named by the user replace the defaults: RWRB alone.
+    named = sg.marker_hand_tracks(take, {"right": ["RWRB"]}, frame="world")
+    np.testing.assert_allclose(named["right"], THORAX_AT + (hand - [0, 0.02, 0]) @ THORAX_ROT.T, atol=1e-12)
 
 
 def test_unsided_hand_markers_stand_for_the_dominant_arm():
     assert sg.choose_hand_markers(["Hand", "HMD"]) == {"right": ["Hand"]}
     assert sg.choose_hand_markers(["Hand", "HMD"], dominant="left") == {"left": ["Hand"]}
-
-
-def test_marker_hand_tracks_choose_the_default_markers_themselves():
-    t = np.arange(4)[:, None]
-    labels = ["RWRA", "RWRB", "LFIN"]
-    take = MarkerTake(RATE, labels, np.stack([t * [1, 0, 0], t * [1, 0, 0] + [0, 0.04, 0], t * [0, 1, 0]], 1))
-    tracks = sg.marker_hand_tracks(take, frame="world")
-    np.testing.assert_allclose(tracks["right"], t * [1, 0, 0] + [0, 0.02, 0])  # the wrist pair's centre
-    np.testing.assert_allclose(tracks["left"], t * [0, 1, 0])  # no wrist marker: the finger
 
 
 def test_a_frame_missing_from_the_outer_track_is_a_gap_in_both():
@@ -137,3 +178,42 @@ def test_a_frame_missing_from_the_outer_track_is_a_gap_in_both():
     sig = sg.hand_signals(track, RATE, "right", CONFIG, outer)
     assert np.flatnonzero(np.isnan(sig.displacement)).tolist() == [10, 11, 12]
     assert np.flatnonzero(np.isnan(sig.body_positions[:, 0])).tolist() == [10, 11, 12]
+
+
+# ----- whole takes from hand-made tracks --------------------------------------------------------------------------
+def reach_track(duration: float, m, rest=(0.2, -0.2, 0.8), reach=(0.5, 0.0, 0.3)) -> np.ndarray:
+    """A wrist track (T, 3) at RATE: at ``rest`` except for the movement ``m`` (min-jerk out by ``reach``,
+    hold, min-jerk back)."""
+    from analysis_fixtures import movement_weights
+
+    t = np.arange(int(round(duration * RATE)) + 1) / RATE
+    return np.asarray(rest) + movement_weights(t, m)[:, None] * np.asarray(reach)
+
+
+def test_marker_segmentation_follows_the_named_markers_with_the_given_config_and_targets():
+    from deixis.motion.clip import Movement, Target
+
+    truth = Movement("right", 0.5, 1.2, 1.8, 2.5)
+    finger = reach_track(3.0, truth)
+    still = np.tile([0.2, -0.2, 0.8], (len(finger), 1))  # RWRA, the default hand marker, lies on the table
+    take = MarkerTake(RATE, ["RWRA", "RFIN"], np.stack([still, finger], axis=1))
+    targets = [Target("t1", [1.0, -0.2, 1.2], 0.0)]
+    seg = sg.segment_markers(take, {"right": ["RFIN"]}, targets=targets)
+    (m,) = seg.movements
+    assert (m.hand, m.target_id) == ("right", "t1")
+    assert abs(m.start - truth.start) < 0.1 and abs(m.end - truth.end) < 0.1
+    assert np.nanmax(seg.signals["right"].speed) > 1.0  # the boundaries' speed is the finger's too
+    assert sg.segment_markers(take).movements == []  # the defaults: the still wrist marker
+    assert sg.segment_markers(take, {"right": ["RFIN"]}, SegmentationConfig(min_peak=0.8)).movements == []
+
+
+def test_of_two_targets_shown_at_once_a_clip_movement_takes_the_one_aimed_at_its_apex():
+    from analysis_fixtures import pointing_take
+    from deixis.motion.clip import Movement, Target
+
+    # The eye is at (0.09, 0, 1.5); at the apex the right fingertip is at about (0.58, -0.20, 1.28), at rest at
+    # (0.04, -0.27, 0.77). "floor" lies on the resting eye-fingertip ray, "ahead" on the apex one; listed first,
+    # "floor" would be taken without the aim, or with the aim read at the take's first frame.
+    floor, ahead = Target("floor", [0.0, -0.55, 0.04], 0.0), Target("ahead", [1.57, -0.60, 0.85], 0.0)
+    take = pointing_take(3.0, [Movement("right", 0.5, 1.2, 2.0, 2.7)], targets=[floor, ahead])
+    assert [m.target_id for m in sg.segment_clip(take).movements] == ["ahead"]
