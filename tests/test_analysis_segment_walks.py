@@ -39,14 +39,18 @@ def test_a_backward_walk_stops_on_a_plateau_and_at_its_bound_while_above_the_thr
     v = np.array([0.0, 0.0, 2.0, 2.0, 3.0])
     assert sg._foot_backward(v, 4, 1.0, 3) == 3
     assert sg._foot_backward(np.array([3.0, 3.0, 3.0]), 2, 1.0, 0) == 0
+    assert sg._foot_backward(np.array([0.2, 0.5, 0.5, 1.0, 2.0]), 4, 1.5, 0) == 2  # a level frame ends the fall
 
 
 def test_a_forward_walk_stops_at_the_low_level_or_at_its_bound():
-    v = np.array([2.0, 1.0, 0.5, 0.3, 0.05, 0.0])
+    v = np.array([2.0, 1.0, 0.5, 0.3, 0.1, 0.0])
     assert sg._foot_forward(v, 0, 1.5, 5, low=0.1) == 4  # the first frame at or under 0.1
     assert sg._foot_forward(v, 0, 1.5, 3, low=0.1) == 3  # still above it at the bound: the bound
     assert sg._foot_forward(v, 0, 1.5, 5) == 5  # no low: on while it keeps falling
     assert sg._foot_forward(v, 0, 1.5, 4) == 4
+    assert sg._foot_forward(np.array([2.0, 1.0, 0.5, 0.5, 0.2]), 0, 1.5, 4) == 2  # a level frame ends the fall
+    assert sg._foot_forward(np.array([2.0, 1.0, 1.0, 0.3]), 0, 1.0, 3) == 3  # through a plateau at the threshold
+    assert sg._foot_forward(np.array([3.0, 3.0, 3.0]), 0, 1.0, 2) == 2  # over it up to the bound: the bound
 
 
 def test_the_main_stroke_ends_where_speed_first_falls_under_its_fraction_of_the_window_peak():
@@ -58,6 +62,55 @@ def test_the_main_stroke_ends_where_speed_first_falls_under_its_fraction_of_the_
     assert sg.stroke_foot(at, 1, 6, 0.5) == 5  # a frame at exactly the threshold is still the stroke
     first = np.array([5.0, 0.0, 2.0, 0.1, 3.0, 1.6, 4.0, 10.0])
     assert sg.stroke_foot(first, 1, 6, 0.5) == 3  # the stroke starts at the first frame at the threshold
+
+
+def stroke(*pieces) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """A speed profile (m/s at RATE) from pieces (a number: that many frames at rest; a list: those speeds), and
+    the positions it gives moving along x, as the (outer, body) pair the phase rules read."""
+    v = np.concatenate([np.zeros(p) if isinstance(p, int) else np.asarray(p, float) for p in pieces])
+    x = np.concatenate([[0.0], np.cumsum(v[1:] + v[:-1]) / (2 * RATE)])
+    pos = np.stack([x, np.zeros_like(x), np.zeros_like(x)], axis=1)
+    return v, (pos, pos)
+
+
+MAIN = [0.3, 1.0, 2.0, 1.0, 0.3]  # the main stroke: peak 2 m/s
+
+
+@pytest.mark.parametrize("noise, twitch, counts", [
+    (0.0, 0.06, False), (0.0, 0.1, True),  # noise 0: threshold 5 % of the peak (0.1 m/s), inclusive
+    (0.05, 0.15, False), (0.05, 0.22, True),  # 4 x noise (0.2 m/s) when that is more
+    (0.15, 0.55, True),  # but at most a quarter of the peak (0.5 m/s)
+])
+def test_an_open_rise_starts_at_the_first_frame_over_the_onset_threshold(noise, twitch, counts):
+    # A one-frame twitch (frame 4) before the stroke (frames 10-14), the take ending on the hold.
+    v, pos = stroke(4, [twitch], 5, MAIN, 20)
+    start, rise_end, hold_end, end = sg._open_phases(v, pos, 2, len(v) - 1, 0, CONFIG, noise, False)
+    assert start == (3 if counts else 9)
+    assert (rise_end, hold_end, end) == (15, len(v) - 1, len(v) - 1)
+
+
+def test_an_open_rise_walks_back_over_a_wobble_to_half_a_percent_of_its_peak_or_the_bound():
+    v, pos = stroke(1, [0.005, 0.03, 0.02], MAIN, 20)  # under the threshold from frame 3 back: to 0.01 m/s
+    assert sg._open_phases(v, pos, 0, len(v) - 1, 0, CONFIG, 0.0, False)[0] == 1
+    assert sg._open_phases(v, pos, 2, len(v) - 1, 2, CONFIG, 0.0, False)[0] == 2
+    # A take that begins mid-movement starts at its first frame, wherever the speed's foot is.
+    assert sg._open_phases(v, pos, 0, len(v) - 1, 0, CONFIG, 0.0, True)[0] == 0
+
+
+def test_an_open_rise_that_the_take_ends_on_its_first_frame_over_the_threshold():
+    v, pos = stroke(10, [0.5])
+    assert sg._open_phases(v, pos, 0, 10, 0, CONFIG, 0.0, False) == (9, 10, 10, 10)
+
+
+CORRECTION = list(0.1 * np.concatenate([np.linspace(0, 1, 26)[1:], np.linspace(1, 0, 26)[1:-1]]))  # 2.5 cm
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.04])
+def test_a_corrective_bump_extends_an_open_rise_and_a_wiggle_does_not(noise):
+    # After the stroke: at rest a frame (its foot, frame 8), a sway wiggle (moves 0.1 mm), then a corrective
+    # bump of 0.1 m/s that moves the hand 2.5 cm: the rise ends at the bump's foot (frame 61), not at 8.
+    v, pos = stroke(3, MAIN, 1, [0.004, 0.002, 0.004], CORRECTION, 30)
+    assert sg._open_phases(v, pos, 0, len(v) - 1, 0, CONFIG, noise, False)[1] == 61
 
 
 # ----- rest ------------------------------------------------------------------------------------------------------
