@@ -65,12 +65,12 @@ def test_the_main_stroke_ends_where_speed_first_falls_under_its_fraction_of_the_
 
 
 def stroke(*pieces) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
-    """A speed profile (m/s at RATE) from pieces (a number: that many frames at rest; a list: those speeds), and
-    the positions it gives moving along x, as the (outer, body) pair the phase rules read."""
-    v = np.concatenate([np.zeros(p) if isinstance(p, int) else np.asarray(p, float) for p in pieces])
-    x = np.concatenate([[0.0], np.cumsum(v[1:] + v[:-1]) / (2 * RATE)])
+    """A speed profile (m/s at RATE) from pieces (a number: that many frames at rest; a list: those velocities
+    along x, negative moving back), and the positions it gives, as the (outer, body) pair the phase rules read."""
+    vel = np.concatenate([np.zeros(p) if isinstance(p, int) else np.asarray(p, float) for p in pieces])
+    x = np.concatenate([[0.0], np.cumsum(vel[1:] + vel[:-1]) / (2 * RATE)])
     pos = np.stack([x, np.zeros_like(x), np.zeros_like(x)], axis=1)
-    return v, (pos, pos)
+    return np.abs(vel), (pos, pos)
 
 
 MAIN = [0.3, 1.0, 2.0, 1.0, 0.3]  # the main stroke: peak 2 m/s
@@ -95,6 +95,13 @@ def test_an_open_rise_walks_back_over_a_wobble_to_half_a_percent_of_its_peak_or_
     assert sg._open_phases(v, pos, 2, len(v) - 1, 2, CONFIG, 0.0, False)[0] == 2
     # A take that begins mid-movement starts at its first frame, wherever the speed's foot is.
     assert sg._open_phases(v, pos, 0, len(v) - 1, 0, CONFIG, 0.0, True)[0] == 0
+
+
+def test_an_open_rise_walks_to_half_a_percent_of_its_own_strokes_peak_not_the_next_ones():
+    # A slow first stroke (0.5 m/s, frame 2) whose foot (frame 3) a fast one follows: the walk back goes to
+    # 0.0025 m/s, past 0.005 m/s at frame 1.
+    v, pos = stroke([0.0, 0.005, 0.5, 0.0, 3.0, 1.0, 0.2], 10)
+    assert sg._open_phases(v, pos, 0, len(v) - 1, 0, CONFIG, 0.0, False)[0] == 0
 
 
 def test_an_open_rise_that_the_take_ends_on_its_first_frame_over_the_threshold():
@@ -270,3 +277,72 @@ def test_of_two_targets_shown_at_once_a_clip_movement_takes_the_one_aimed_at_its
     floor, ahead = Target("floor", [0.0, -0.55, 0.04], 0.0), Target("ahead", [1.57, -0.60, 0.85], 0.0)
     take = pointing_take(3.0, [Movement("right", 0.5, 1.2, 2.0, 2.7)], targets=[floor, ahead])
     assert [m.target_id for m in sg.segment_clip(take).movements] == ["ahead"]
+
+
+# ----- a whole movement: rise, hold, retraction -------------------------------------------------------------------
+BACK = [-0.2, -0.8, -1.5, -0.8, -0.2]  # the retraction: peak 1.5 m/s
+
+
+def phases(*pieces, noise=0.0, lo=2, hi=None, open_start=False, open_end=False, x0=0.0):
+    """_phases on a profile of pieces (``stroke``); displacement is the distance from x = -x0."""
+    v, pos = stroke(*pieces)
+    d = np.abs(pos[0][:, 0] + x0)
+    hi = len(v) - 3 if hi is None else hi
+    return sg._phases(v, pos, d, lo, hi, 0, len(v) - 1, CONFIG, noise, open_start, open_end)
+
+
+def test_a_movement_with_a_hold_has_its_four_boundaries_at_the_speed_feet():
+    # Rest 0-9, rise 10-14, hold 15-24, retraction 25-29, rest.
+    assert phases(10, MAIN, 10, BACK, 10) == (9, 15, 24, 30)
+
+
+@pytest.mark.parametrize("noise, twitch, counts", [(0.0, 0.06, False), (0.0, 0.1, True), (0.05, 0.15, False),
+                                                   (0.05, 0.22, True), (0.15, 0.55, True)])
+def test_a_movement_starts_and_ends_at_the_outermost_frames_over_the_onset_threshold(noise, twitch, counts):
+    # The threshold rule of test_an_open_rise_starts_at_the_first_frame_over_the_onset_threshold, before the
+    # rise (frame 4) and after the retraction (frame 35).
+    start, _, _, _ = phases(4, [twitch], 5, MAIN, 10, BACK, 10, noise=noise)
+    assert start == (3 if counts else 9)
+    *_, end = phases(10, MAIN, 10, BACK, 5, [-twitch], 10, noise=noise)
+    assert end == (36 if counts else 30)
+
+
+def test_start_and_end_walk_on_to_half_a_percent_of_their_own_strokes_peak():
+    # Rise peak 2 m/s: start walks to 0.01 m/s; retraction peak 1.5: end walks to 0.0075 m/s. 0.009 m/s is
+    # under the first and over the second.
+    start, _, _, end = phases(2, [0.009, 0.03, 0.02], MAIN, 10, BACK, [-0.02, -0.03, -0.009], 10)
+    assert (start, end) == (2, 28)
+
+
+def test_a_noisy_rest_stops_the_walks_at_one_and_a_half_times_the_noise():
+    start, _, _, end = phases(2, [0.07, 0.08, 0.09], MAIN, 10, BACK, [-0.09, -0.08, -0.07], 10, noise=0.05)
+    assert (start, end) == (2, 27)  # over 0.075 m/s from frame 3 to 26
+
+
+def test_the_hold_ends_where_the_last_still_interval_does_and_a_sway_bump_does_not_end_the_rise():
+    # A sway bump over the threshold in mid-hold (frames 20-22, 4 mm): two still intervals. The rise ends at the
+    # main stroke's foot, the hold at the foot before the retraction.
+    sway = [0.15, 0.15, 0.15]
+    assert phases(10, MAIN, 5, sway, 5, BACK, 10) == (9, 15, 27, 33)
+
+
+def test_a_corrective_bump_in_the_hold_belongs_to_the_rise_and_a_wiggle_does_not():
+    # After the rise: a sway wiggle (0.1 mm), a corrective bump of 2.5 cm (frames 19-67), a still hold.
+    for noise in (0.0, 0.04):
+        assert phases(10, MAIN, 1, [0.004, 0.002, 0.004], CORRECTION, 20, BACK, 10, noise=noise)[1:3] == (68, 87)
+
+
+def test_without_a_hold_the_apex_is_the_slowest_moment_where_the_hand_is_furthest_out():
+    # The speed dips at frames 14, 16, 20 and 23 between rise and retraction, never under the threshold; the hand
+    # moves out until frame 20 and back after it.
+    assert phases(10, MAIN, [0.5, 0.3, 0.5, 0.6, 0.5], [0.2], [-0.5, -0.6], BACK, 10) == (9, 20, 20, 28)
+    # One stroke out and back with no dip: the apex is where the hand is furthest out (frame 13).
+    assert phases(10, [0.3, 1.0, 2.0, -1.5, -1.0, -0.3], 10) == (9, 13, 13, 16)
+
+
+def test_a_take_that_begins_on_the_hold_has_its_rise_at_its_first_frame():
+    # The hand is out 5 cm when the take begins (the retraction brings it back): start = rise_end = lo.
+    got = phases(6, [-0.3, -1.0, -2.0, -1.0, -0.3, -0.05], 10, x0=0.05, lo=0, open_start=True)
+    assert got == (0, 0, 5, 12)
+    # A take cut while the hand is back near rest goes through the usual rules, with start at its first frame.
+    assert phases(10, MAIN, 10, BACK, 10, lo=0, open_start=True)[:2] == (0, 15)
