@@ -346,3 +346,64 @@ def test_a_take_that_begins_on_the_hold_has_its_rise_at_its_first_frame():
     assert got == (0, 0, 5, 12)
     # A take cut while the hand is back near rest goes through the usual rules, with start at its first frame.
     assert phases(10, MAIN, 10, BACK, 10, lo=0, open_start=True)[:2] == (0, 15)
+
+
+# ----- config -------------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["cutoff_hz", "min_peak", "rest_radius", "min_duration", "min_arm_peak"])
+def test_config_sizes_must_be_positive(name):
+    with pytest.raises(sg.DeixisError, match=rf"^segmentation {name} must be positive, got 0$"):
+        SegmentationConfig(**{name: 0})
+    assert getattr(SegmentationConfig(**{name: 1e-3}), name) == 1e-3
+
+
+@pytest.mark.parametrize("name", ["onset_fraction", "split_fraction"])
+@pytest.mark.parametrize("value", [0.0, 1.0])
+def test_config_fractions_must_lie_strictly_between_0_and_1(name, value):
+    with pytest.raises(sg.DeixisError, match=rf"^segmentation {name} must lie in \(0, 1\), got {value}$"):
+        SegmentationConfig(**{name: value})
+    assert getattr(SegmentationConfig(**{name: 0.999}), name) == 0.999
+
+
+def test_config_plane_error_names_the_planes():
+    with pytest.raises(sg.DeixisError, match=r"^segmentation plane must be one of \('sagittal', '3d'\), got 'xy'$"):
+        SegmentationConfig(plane="xy")
+
+
+# ----- segment_tracks on hand-made wrist tracks ---------------------------------------------------------------------
+def glides(duration: float, *moves, start=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """A track (T, 3) at RATE from ``start``, each move (t0, t1, offset) a min-jerk glide by ``offset``."""
+    from analysis_fixtures import min_jerk
+
+    t = np.arange(int(round(duration * RATE)) + 1) / RATE
+    out = np.tile(np.asarray(start, float), (len(t), 1))
+    for t0, t1, offset in moves:
+        out += min_jerk((t - t0) / (t1 - t0))[:, None] * np.asarray(offset, float)
+    return out
+
+
+def test_a_track_exactly_min_track_long_is_segmented_and_a_shorter_one_is_skipped():
+    n = int(round(CONFIG.min_track * RATE))
+    assert sg.segment_tracks({"right": np.zeros((n, 3))}, RATE).notes == []
+    assert sg.segment_tracks({"right": np.zeros((n - 1, 3))}, RATE).notes == [
+        "right hand track from 0.00 s is under 0.5 s between gaps; skipped"]
+
+
+def test_a_movement_the_take_ends_on_starts_after_the_one_before_it():
+    out, back = (0.4, 0, 0.3), (-0.4, 0, -0.3)  # a hand at rest hangs lowest
+    track = glides(5.0, (0.5, 1.2, out), (1.8, 2.5, back), (3.5, 4.2, out))
+    first, last = sg.segment_tracks({"right": track}, RATE).movements
+    assert first.complete and abs(first.start - 0.5) < 0.05 and abs(first.end - 2.5) < 0.05
+    assert last.end_censored and not last.start_censored
+    assert abs(last.start - 3.5) < 0.05 and abs(last.rise_end - 4.2) < 0.05
+    assert last.hold_end == last.end == 5.0
+
+
+def test_a_body_frame_path_through_the_rest_position_mid_movement_is_no_rest():
+    # A trunk-led movement: in the body frame the hand goes 12 cm out (under min_peak), straight back through
+    # its rest position (within the 5 cm rest radius for 0.13 s, under min_rest) and 12 cm out the other way,
+    # then home; in the outer frame it travels 0.5 m out and back. One movement, not two.
+    a, c = np.array([0.08, 0, 0.09]), np.array([0, 0.08, 0.09])
+    body = glides(4.0, (1.0, 1.4, a), (1.4, 1.5, -a), (1.5, 1.7, c), (2.8, 3.3, -c))
+    outer = glides(4.0, (1.0, 1.8, (0.4, 0, 0.3)), (2.8, 3.3, (-0.4, 0, -0.3)))
+    (m,) = sg.segment_tracks({"right": body}, RATE, outer={"right": outer}).movements
+    assert abs(m.start - 1.0) < 0.05 and abs(m.end - 3.3) < 0.05
