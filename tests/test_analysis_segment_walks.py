@@ -407,3 +407,93 @@ def test_a_body_frame_path_through_the_rest_position_mid_movement_is_no_rest():
     outer = glides(4.0, (1.0, 1.8, (0.4, 0, 0.3)), (2.8, 3.3, (-0.4, 0, -0.3)))
     (m,) = sg.segment_tracks({"right": body}, RATE, outer={"right": outer}).movements
     assert abs(m.start - 1.0) < 0.05 and abs(m.end - 3.3) < 0.05
+
+
+def test_hand_tracks_and_the_apex_aim_work_out_the_pose_when_not_given():
+    from analysis_fixtures import pointing_take
+    from deixis.body import humanoid
+    from deixis.motion.clip import Movement, Target
+
+    clip = pointing_take(1.0, [Movement("right", 0.2, 0.5, 0.6, 0.9)], chest_turn=-0.5)
+    pose = clip.fk()
+    for frame in ("chest", "root", "world"):
+        for hand, track in sg.clip_hand_tracks(clip, frame=frame).items():
+            np.testing.assert_array_equal(track, sg.clip_hand_tracks(clip, pose, frame)[hand])
+    np.testing.assert_array_equal(sg.clip_hand_tracks(clip, frame="world")["right"],
+                                  pose.body_pos[:, humanoid().body("right_wrist")])
+    m, target = clip.movements[0], Target("t", [1.5, -0.6, 0.9])
+    assert sg.apex_aim(clip)(m, target) == sg.apex_aim(clip, pose)(m, target)
+
+
+# ----- hands and targets ------------------------------------------------------------------------------------------
+def test_of_two_hands_moving_at_once_the_one_that_moved_more_counts():
+    from deixis.motion.clip import Movement
+
+    right, left = Movement("right", 1.0, 1.5, 2.0, 2.5), Movement("left", 2.0, 2.5, 3.0, 3.5)
+    kept, notes = sg.resolve_hands([(right, 0.5), (left, 0.6)])
+    assert kept == [left]
+    assert notes == ["right hand moved (1.00-2.50 s) while the left hand pointed; counted as one movement of the "
+                     "hand that moved more"]
+    touching = Movement("left", 2.5, 3.0, 3.5, 4.0)  # starts as the right hand's ends: no clash
+    assert sg.resolve_hands([(touching, 0.6), (right, 0.5)]) == ([right, touching], [])
+
+
+def test_a_target_counts_as_shown_a_quarter_second_after_the_movement_starts():
+    from deixis.motion.clip import Movement, Target
+
+    m = [Movement("right", 1.0, 1.5, 2.0, 2.5)]
+    early = Target("early", [1, 0, 1], 0.0)
+    assert sg.assign_targets(m, [early, Target("late", [1, 1, 1], 1.2)])[0].target_id == "late"
+    assert sg.assign_targets(m, [early, Target("late", [1, 1, 1], 1.3)])[0].target_id == "early"
+
+
+def test_a_target_without_an_onset_counts_as_shown_at_the_start():
+    from deixis.motion.clip import Movement, Target
+
+    m = [Movement("right", 0.2, 0.5, 0.8, 1.1)]
+    # Shown at 0 s, so before the movement: the target shown at 0.5 s (after it, beyond the tolerance) is not.
+    assert sg.assign_targets(m, [Target("always", [1, 0, 1]), Target("later", [1, 1, 1], 0.5)])[0].target_id == "always"
+
+
+# ----- signals ----------------------------------------------------------------------------------------------------
+def test_finite_runs_are_half_open_index_ranges():
+    assert sg.finite_runs(np.array([1, 1, 0, 1], bool)) == [(0, 2), (3, 4)]
+    assert sg.finite_runs(np.array([0, 1, 1, 0, 0], bool)) == [(1, 3)]
+    assert sg.finite_runs(np.zeros(3, bool)) == []
+
+
+def test_the_low_pass_filter_leaves_runs_too_short_or_too_slowly_sampled_alone():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(10, 3))
+    np.testing.assert_array_equal(sg.lowpass(x[:9], 100.0, 10.0), x[:9])  # 9 frames: not over filtfilt's pad
+    smooth = sg.lowpass(x, 100.0, 10.0)
+    assert smooth.shape == x.shape and np.abs(smooth - x).max() > 0.1
+    assert np.abs(np.diff(smooth, axis=0)).sum() < np.abs(np.diff(x, axis=0)).sum()  # smoother
+    np.testing.assert_array_equal(sg.lowpass(x, 20.0, 10.0), x)  # the cut-off at the Nyquist frequency: none
+
+
+def test_filtered_signals_keep_gaps_and_a_lone_frame_stands_still():
+    track = np.zeros((30, 3))
+    track[:, 0] = np.arange(30) / 100.0  # 1 m/s along x
+    track[12:14] = np.nan
+    track[15] = np.nan
+    pos, speed = sg.filtered(track, 100.0, 10.0)
+    assert np.flatnonzero(np.isnan(speed)).tolist() == [12, 13, 15]
+    np.testing.assert_array_equal(pos[14], track[14])  # a one-frame run
+    assert speed[14] == 0.0
+    np.testing.assert_allclose(speed[:12], 1.0, atol=0.02)
+    np.testing.assert_allclose(speed[16:], 1.0, atol=0.02)
+    np.testing.assert_allclose(sg.hand_speed(track, 100.0, 10.0), speed)
+
+
+def test_the_rest_position_is_the_median_of_the_frames_near_the_lowest():
+    z = np.array([0.80] * 3 + [0.815] * 4 + [0.9] * 3)  # within 2 cm of the lowest decile: the first 7
+    x = np.array([0.0] * 3 + [2.0] * 4 + [5.0] * 3)
+    np.testing.assert_array_equal(sg.rest_position(np.stack([x, -x, z], axis=1)), [2.0, -2.0, 0.815])
+
+
+def test_displacement_in_3d_or_in_the_sagittal_plane():
+    p = np.array([[3.0, 4.0, 12.0], [0.0, 0.0, 0.0]])
+    assert sg.displacement(p, np.zeros(3), "3d").tolist() == [13.0, 0.0]
+    assert sg.displacement(p, np.zeros(3), "sagittal").tolist() == [np.hypot(3.0, 12.0), 0.0]
+    assert sg.displacement(p + 1, np.ones(3), "3d").tolist() == [13.0, 0.0]
