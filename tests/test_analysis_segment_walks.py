@@ -120,6 +120,21 @@ def test_a_corrective_bump_extends_an_open_rise_and_a_wiggle_does_not(noise):
     assert sg._open_phases(v, pos, 0, len(v) - 1, 0, CONFIG, noise, False)[1] == 61
 
 
+def test_corrections_extend_the_rise_bump_by_bump_until_one_moves_the_hand_too_little():
+    # The main stroke's foot at frame 8, then two corrective bumps of 2.5 cm each (feet at 58 and 112).
+    v, pos = stroke(3, MAIN, 1, CORRECTION, 5, CORRECTION, 30)
+    end = len(v) - 1
+    assert sg._corrections(v, pos, 8, end, 0.018, 0.01, 0.05) == 112
+    still = np.zeros_like(pos[0])
+    assert sg._corrections(v, (still, pos[1]), 8, end, 0.018, 0.01, 0.05) == 112  # moving in one frame is enough
+    assert sg._corrections(v, (still, still), 8, end, 0.018, 0.01, 0.05) == 8
+    assert sg._corrections(v, pos, 8, end, 0.03, 0.01, 0.05) == 8  # 2.5 cm is under a 3 cm minimum
+    assert sg._corrections(v, pos, 8, 70, 0.018, 0.01, 0.05) == 58  # the second bump runs into the retraction
+    # A bump of 1.25 cm between them is sway: the hold begins there, and the bump after it is not the rise's.
+    v, pos = stroke(3, MAIN, 1, CORRECTION, 5, list(0.5 * np.array(CORRECTION)), 5, CORRECTION, 30)
+    assert sg._corrections(v, pos, 8, len(v) - 1, 0.018, 0.01, 0.05) == 58
+
+
 # ----- rest ------------------------------------------------------------------------------------------------------
 def test_a_noisy_rest_raises_the_rest_level_by_six_robust_sds():
     near = np.tile([0.035, 0.045], 10)  # median 0.04, MAD 0.005: robust SD 1.4826 * 0.005
@@ -497,3 +512,39 @@ def test_displacement_in_3d_or_in_the_sagittal_plane():
     assert sg.displacement(p, np.zeros(3), "3d").tolist() == [13.0, 0.0]
     assert sg.displacement(p, np.zeros(3), "sagittal").tolist() == [np.hypot(3.0, 12.0), 0.0]
     assert sg.displacement(p + 1, np.ones(3), "3d").tolist() == [13.0, 0.0]
+
+
+OUT, BACK_3D = (0.4, 0.0, 0.3), (-0.4, 0.0, -0.3)
+
+
+def test_movements_cut_by_the_take_are_kept_censored_or_skipped_with_a_note():
+    # Two movements (0.5-2.5 s and 3.5-5.5 s); the take runs from 1.4 s (on the first hold) to 4.6 s (on the second).
+    track = glides(6.0, (0.5, 1.2, OUT), (1.8, 2.5, BACK_3D), (3.5, 4.2, OUT), (4.8, 5.5, BACK_3D))[140:461]
+    first, last = sg.segment_tracks({"right": track}, RATE).movements
+    assert (first.start, first.rise_end, first.start_censored, first.end_censored) == (0.0, 0.0, True, False)
+    assert abs(first.hold_end - 0.4) < 0.02 and abs(first.end - 1.1) < 0.02
+    assert (last.hold_end, last.end, last.start_censored, last.end_censored) == (3.2, 3.2, False, True)
+    assert abs(last.start - 2.1) < 0.02 and abs(last.rise_end - 2.8) < 0.02
+    seg = sg.segment_tracks({"right": track}, RATE, SegmentationConfig(censored=False))
+    assert seg.movements == []
+    assert seg.notes == ["right hand movement peaking at 0.40 s is cut by the take's start; skipped",
+                         "right hand movement peaking at 2.80 s is cut by the take's end; skipped"]
+
+
+def test_a_movement_lasting_under_min_duration_is_skipped_with_a_note():
+    track = glides(2.0, (0.5, 0.7, OUT), (0.7, 0.9, BACK_3D))  # found lasting 0.42 s (0.49-0.91 s)
+    (m,) = sg.segment_tracks({"right": track}, RATE, SegmentationConfig(min_duration=0.42)).movements
+    assert (round(m.start * RATE), round(m.end * RATE)) == (49, 91)
+    seg = sg.segment_tracks({"right": track}, RATE, SegmentationConfig(min_duration=0.43))
+    assert (seg.movements, seg.notes) == ([], ["right hand movement peaking at 0.70 s lasts under 0.43 s; skipped"])
+
+
+def test_track_shapes_are_checked_and_a_hand_never_seen_is_left_out():
+    with pytest.raises(sg.DeixisError, match=r"^right hand track must have shape \(T, 3\), got \(10, 2\)$"):
+        sg.segment_tracks({"right": np.zeros((10, 2))}, RATE)
+    with pytest.raises(sg.DeixisError, match=r"^left hand outer track has shape \(9, 3\), expected \(10, 3\)$"):
+        sg.segment_tracks({"left": np.zeros((10, 3))}, RATE, outer={"left": np.zeros((9, 3))})
+    track = glides(2.0, (0.5, 0.7, OUT), (0.7, 0.9, BACK_3D))
+    seg = sg.segment_tracks({"left": np.full_like(track, np.nan), "right": track}, RATE)
+    assert seg.notes == ["left hand track has a gap (NaN) from 0.00 to 2.00 s"]
+    assert list(seg.signals) == ["right"] and [m.hand for m in seg.movements] == ["right"]
