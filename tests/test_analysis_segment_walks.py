@@ -548,3 +548,40 @@ def test_track_shapes_are_checked_and_a_hand_never_seen_is_left_out():
     seg = sg.segment_tracks({"left": np.full_like(track, np.nan), "right": track}, RATE)
     assert seg.notes == ["left hand track has a gap (NaN) from 0.00 to 2.00 s"]
     assert list(seg.signals) == ["right"] and [m.hand for m in seg.movements] == ["right"]
+
+
+ON_HOLD = [-0.3, -1.0, -2.0, -1.0, -0.3, -0.05]  # a retraction from 5 cm out (the take begins on the hold)
+
+
+@pytest.mark.parametrize("noise, twitch, counts", [(0.0, 0.06, False), (0.0, 0.1, True), (0.05, 0.15, False),
+                                                   (0.05, 0.22, True), (0.15, 0.55, True)])
+def test_a_take_that_begins_on_the_hold_ends_it_at_the_first_frame_over_the_threshold(noise, twitch, counts):
+    # A twitch at frame 2 of the hold, the retraction from frame 6: the threshold rule of the rise's start.
+    got = phases(2, [twitch], 3, ON_HOLD, 10, x0=0.05, lo=0, open_start=True, noise=noise)
+    assert got[:3] == (0, 0, 1 if counts else 5)
+
+
+def test_a_take_that_begins_on_the_hold_walks_its_end_to_half_a_percent_of_the_retractions_peak():
+    # The retraction (peak 2 m/s) ends in a wobble; over 0.01 m/s until frame 14.
+    assert phases(6, ON_HOLD[:-1], [-0.02, -0.03, -0.011, -0.01], 10, x0=0.05, lo=0, open_start=True)[3] == 14
+    assert phases(6, ON_HOLD[:-1], [-0.02, -0.03, -0.011, -0.01], 10, x0=0.05, lo=0, open_start=True,
+                  noise=0.01)[3] == 13  # 1.5 x the noise: to 0.015 m/s
+
+
+def test_a_take_that_ends_on_the_hold_or_during_the_retraction():
+    # On the hold (the hand still out at the take's last frame): the open rules, hold_end = end = the last frame.
+    v, _ = stroke(10, MAIN, 20)
+    assert phases(10, MAIN, 20, hi=len(v) - 1, open_end=True) == (9, 15, len(v) - 1, len(v) - 1)
+    # Near the end of the retraction (the hand most of the way back): the usual rules, with end the last frame.
+    v, _ = stroke(10, MAIN, 10, BACK[:4])
+    assert phases(10, MAIN, 10, BACK[:4], hi=len(v) - 1, open_end=True) == (9, 15, 24, len(v) - 1)
+    # Begun on the hold, and ended still 2.4 cm out after a partial retraction (frames 6-9): end is the last frame.
+    v, _ = stroke(6, [-0.3, -1.0, -1.0, -0.3], 10)
+    got = phases(6, [-0.3, -1.0, -1.0, -0.3], 10, x0=0.05, lo=0, hi=len(v) - 1, open_start=True, open_end=True)
+    assert got == (0, 0, 5, len(v) - 1)
+
+
+def test_without_a_hold_a_take_cut_at_either_end_starts_or_ends_there():
+    v, _ = stroke(10, [0.3, 1.0, 2.0, -1.5, -1.0, -0.3], 10)
+    assert phases(10, [0.3, 1.0, 2.0, -1.5, -1.0, -0.3], 10, lo=0, open_start=True) == (0, 13, 13, 16)
+    assert phases(10, [0.3, 1.0, 2.0, -1.5, -1.0, -0.3], 10, hi=len(v) - 1, open_end=True) == (9, 13, 13, len(v) - 1)
