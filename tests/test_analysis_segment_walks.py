@@ -200,6 +200,7 @@ def test_runs_below_the_threshold_are_taken_inside_the_window_only():
     v = np.array([1.0, 0.0, 1.0, 0.0, 0.0])
     assert sg._runs_below(v, 0.5, 0, 2) == [(1, 1)]
     assert sg._runs_below(v, 0.5, 1, 3) == [(1, 1), (3, 3)]
+    assert sg._runs_below(np.array([1.0, 0.5, 1.0]), 0.5, 0, 2) == []  # at the threshold is not below it
 
 
 # ----- markers ---------------------------------------------------------------------------------------------------
@@ -460,6 +461,7 @@ def test_a_target_counts_as_shown_a_quarter_second_after_the_movement_starts():
     early = Target("early", [1, 0, 1], 0.0)
     assert sg.assign_targets(m, [early, Target("late", [1, 1, 1], 1.2)])[0].target_id == "late"
     assert sg.assign_targets(m, [early, Target("late", [1, 1, 1], 1.3)])[0].target_id == "early"
+    assert sg.assign_targets(m, [early, Target("late", [1, 1, 1], 1.25)])[0].target_id == "late"  # inclusive
 
 
 def test_a_target_without_an_onset_counts_as_shown_at_the_start():
@@ -585,3 +587,31 @@ def test_without_a_hold_a_take_cut_at_either_end_starts_or_ends_there():
     v, _ = stroke(10, [0.3, 1.0, 2.0, -1.5, -1.0, -0.3], 10)
     assert phases(10, [0.3, 1.0, 2.0, -1.5, -1.0, -0.3], 10, lo=0, open_start=True) == (0, 13, 13, 16)
     assert phases(10, [0.3, 1.0, 2.0, -1.5, -1.0, -0.3], 10, hi=len(v) - 1, open_end=True) == (9, 13, 13, len(v) - 1)
+
+
+def test_which_rules_apply_is_read_from_the_displacement_over_the_whole_window():
+    # The same speeds (a rise, a hold, a retraction) with made-up displacements: the take begins on the hold
+    # when the first frame's displacement is over half the window's largest, its last frames included; it ends
+    # on the hold when the last frame's is. Exactly half is not over it.
+    v, pos = stroke(10, MAIN, 10, BACK, 10)
+    hi = len(v) - 3
+
+    def rules(d, **kw):
+        return sg._phases(v, pos, np.asarray(d, float), 2, hi, 0, len(v) - 1, CONFIG, 0.0, **kw)
+
+    usual, on_hold = (2, 15, 24, 30), (2, 2, 9, 30)  # on the hold, the rise reads as the retraction
+    flat = np.full(len(v), 0.7)
+    assert rules(np.r_[flat[:2], 0.6, flat[3:]], open_start=True) == on_hold
+    assert rules(np.r_[flat[:2], 0.5, flat[3:hi], 1.0, flat[hi + 1:]], open_start=True) == usual  # exactly half
+    assert rules(np.r_[flat[:2], 0.6, flat[3:hi - 1], 1.5, 1.5, flat[hi + 1:]], open_start=True) == usual
+    assert rules(np.r_[flat[:2], 0.6, flat[3:hi + 1], 5.0, flat[hi + 2:]], open_start=True) == on_hold  # past hi
+    ends_on_hold = sg._open_phases(v, pos, 2, hi, 0, CONFIG, 0.0, False)
+    assert rules(np.r_[flat[:hi], 0.6, flat[hi + 1:]], open_end=True) == ends_on_hold
+    assert rules(np.r_[flat[:2], 1.0, flat[3:hi], 0.5, flat[hi + 1:]], open_end=True) == (9, 15, 24, hi)
+    assert rules(np.r_[flat[:hi - 1], 1.5, 0.6, flat[hi + 1:]], open_end=True) == (9, 15, 24, hi)
+    assert rules(np.r_[flat[:hi], 0.6, 5.0, flat[hi + 2:]], open_end=True) == ends_on_hold
+
+
+def test_a_take_that_begins_on_the_hold_keeps_its_frames_from_the_window_start():
+    got = phases(1, 6, ON_HOLD, 10, x0=0.05, lo=1, open_start=True)
+    assert got == (1, 1, 6, 13)
