@@ -3,6 +3,7 @@ module (an operator, a number, a default, a call) and runs the fast tests that c
 tests still pass is a change to the formulas that nothing would catch.
 
     .venv/bin/python benchmarks/mutation.py [--modules pointing observer ...] [--work DIR] [--children 1]
+    .venv/bin/python benchmarks/mutation.py --work DIR --retest        # re-test the survivors with today's tests
     .venv/bin/python benchmarks/mutation.py --work DIR --report-only   # rewrite the report from finished runs
 
 Needs the ``mutation`` extra (mutmut 3). Each module runs in its own copy of the repository (under ``--work``,
@@ -143,8 +144,18 @@ def mutmut_run(work: Path, env: dict, children: int, niceness: int, names: list[
         raise SystemExit(f"mutation: mutmut failed in {work} (exit {run.returncode}): {run.stderr[-2000:]}")
 
 
+def refresh_tests(work: Path, tests: list[str]) -> None:
+    """Bring a finished run's copy up to this checkout's tests (and ``MODULES``' choice of them)."""
+    shutil.copytree(ROOT / "tests", work / "tests", dirs_exist_ok=True,
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    config = (work / "pyproject.toml").read_text()
+    config = re.sub(r"^pytest_add_cli_args_test_selection = .*$",
+                    lambda _: f"pytest_add_cli_args_test_selection = {json.dumps(tests)}", config, flags=re.M)
+    (work / "pyproject.toml").write_text(config)
+
+
 def run_module(key: str, work: Path, children: int, niceness: int, report_only: bool = False,
-               sample: int | None = None) -> dict:
+               sample: int | None = None, retest: bool = False) -> dict:
     from mutmut.mutation.diff_apply import get_diff_for_mutant
     from mutmut.stats import status_by_exit_code
 
@@ -155,7 +166,16 @@ def run_module(key: str, work: Path, children: int, niceness: int, report_only: 
     meta = work / "mutants" / (module + ".meta")
     if not report_only:
         print(f"{key}: mutmut in {work}", flush=True)
-        if sample:
+        if retest:
+            # The survivors of a finished run, again, with this checkout's tests (after tests were added).
+            if not meta.is_file():
+                raise SystemExit(f"mutation: no finished run of {module} in {work} to re-test")
+            refresh_tests(work, tests)
+            codes = json.loads(meta.read_text())["exit_code_by_key"]
+            names = sorted(n for n, c in codes.items() if c is not None and status_by_exit_code[c] in BAD)
+            if names:
+                mutmut_run(work, env, children, niceness, names)
+        elif sample:
             # A seeded sample: first each function's mutant 1 (which makes mutmut list every mutant), then the rest
             # of the sample drawn from that list.
             if not meta.is_file():
@@ -216,12 +236,28 @@ def markdown(results: dict) -> str:
                     f"{c.get('equivalent', 0)} | {r['surviving']} ({100 * r['surviving_fraction']:.1f}%) |")
     lines = [f"# Mutation testing (`{results['command']}`)", "", *rows, ""]
     for key, r in results["modules"].items():
+        if r.get("commands"):
+            lines.append(f"- `{r['module']}` from: " + "; then ".join(f"`{c}`" for c in r["commands"]))
+    lines.append("")
+    for key, r in results["modules"].items():
         for s in r["survivors"]:
             why = f": {s['why']}" if "why" in s else ""
             lines.append(f"- survives: `{s['at']}` `{s['was']}` -> `{s['now']}` ({s['status']}){why}")
         for s in r["equivalent"]:
             lines.append(f"- equivalent: `{s['at']}` `{s['was']}` -> `{s['now']}`: {s['reason']}")
     return "\n".join(lines) + "\n"
+
+
+def shown_command(argv: list[str]) -> str:
+    """The command line as the report shows it: the run's folder as DIR, another output file as FILE."""
+    shown = list(argv)
+    for i, arg in enumerate(shown[:-1]):
+        if arg == "--work":
+            shown[i + 1] = "DIR"
+        elif arg == "--out":
+            out = Path(shown[i + 1]).resolve()
+            shown[i + 1] = str(out.relative_to(ROOT)) if out.is_relative_to(ROOT) else "FILE"
+    return " ".join([".venv/bin/python benchmarks/mutation.py", *shown])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -233,6 +269,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=RESULTS / "mutation.json")
     parser.add_argument("--sample", type=int, help="test a seeded sample of this many mutants per module (a big "
                         "module's full run takes hours on 2 shared cores)")
+    parser.add_argument("--retest", action="store_true",
+                        help="re-test the surviving mutants of the finished runs in --work with this checkout's tests")
     parser.add_argument("--report-only", action="store_true",
                         help="only rewrite the report from the finished runs in --work (after editing the equivalents)")
     args = parser.parse_args(argv)
@@ -241,17 +279,23 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         print("mutation: mutmut is not installed; install the extra: pip install '.[mutation]'", file=sys.stderr)
         return 2
-    if args.report_only and not args.work:
-        print("mutation: --report-only needs --work, the folder of the finished runs", file=sys.stderr)
+    if (args.report_only or args.retest) and not args.work:
+        print("mutation: --report-only and --retest need --work, the folder of the finished runs", file=sys.stderr)
         return 2
     base = args.work or Path(tempfile.mkdtemp(prefix="deixis-mutation-"))
     old = json.loads(args.out.read_text())["modules"] if args.out.is_file() else {}
+    command = shown_command(list(argv if argv is not None else sys.argv[1:]))
     results = {"command": ".venv/bin/python benchmarks/mutation.py", "mutmut": __import__("mutmut").__version__,
                "modules": dict(old)}
     for key in args.modules:
-        results["modules"][key] = run_module(key, base / key.replace("/", "-"), args.children, args.nice,
-                                             args.report_only, args.sample)
-        r = results["modules"][key]
+        r = run_module(key, base / key.replace("/", "-"), args.children, args.nice, args.report_only, args.sample,
+                       args.retest)
+        # How this module's numbers were made: the run, and the re-test after tests were added, if any.
+        runs = list(old.get(key, {}).get("commands", [])) if (args.report_only or args.retest) else []
+        if not args.report_only:
+            runs.append(command)
+        r["commands"] = runs
+        results["modules"][key] = r
         print(f"{key}: {r['mutants']} mutants, {r['surviving']} surviving ({100 * r['surviving_fraction']:.1f}%)",
               flush=True)
     results["modules"] = {k: results["modules"][k] for k in MODULES if k in results["modules"]}
