@@ -615,3 +615,16 @@ def test_which_rules_apply_is_read_from_the_displacement_over_the_whole_window()
 def test_a_take_that_begins_on_the_hold_keeps_its_frames_from_the_window_start():
     got = phases(1, 6, ON_HOLD, 10, x0=0.05, lo=1, open_start=True)
     assert got == (1, 1, 6, 13)
+
+
+def test_each_walk_reads_its_own_strokes_peak_and_nothing_past_the_window():
+    # A second, faster stroke (3 m/s) right after a one-frame dip (frame 10) ends the rise's own stroke: start
+    # walks back to 0.5 % of the first stroke's 2 m/s (0.01 m/s, past the wobble's 0.012 at frame 2).
+    assert phases(2, [0.012, 0.03, 0.02], MAIN, [0.05], [3.0, 1.0, 0.3], 10, BACK, 10)[0] == 1
+    # The window ends on the retraction's last frame over the threshold (29); a faster stroke follows it. end
+    # walks to 0.5 % of the retraction's own 1.5 m/s (0.0075), past 0.011 and 0.01.
+    assert phases(10, MAIN, 10, BACK, [-3.0, -0.5, -0.011, -0.01], 10, hi=29)[3] == 34
+    # The window ends at rest (frame 30); the movement that sets off the frame after is not this one's.
+    assert phases(10, MAIN, 10, BACK, 1, [0.5, 0.5, 0.05], 10, hi=30)[3] == 30
+    # The window's last frame (31) is over the threshold after a dip under it: the dip is the last still interval.
+    assert phases(10, MAIN, 10, BACK, [0.05, 0.5], hi=31)[2] == 30
