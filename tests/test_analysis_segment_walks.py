@@ -310,6 +310,7 @@ def phases(*pieces, noise=0.0, lo=2, hi=None, open_start=False, open_end=False, 
 def test_a_movement_with_a_hold_has_its_four_boundaries_at_the_speed_feet():
     # Rest 0-9, rise 10-14, hold 15-24, retraction 25-29, rest.
     assert phases(10, MAIN, 10, BACK, 10) == (9, 15, 24, 30)
+    assert phases(10, MAIN, 10, [-0.5], 10) == (9, 15, 24, 26)  # a retraction one frame over the threshold
 
 
 @pytest.mark.parametrize("noise, twitch, counts", [(0.0, 0.06, False), (0.0, 0.1, True), (0.05, 0.15, False),
