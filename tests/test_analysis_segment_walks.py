@@ -11,6 +11,8 @@ from deixis.analysis import segment as sg
 from deixis.analysis.segment import SegmentationConfig
 from deixis.motion.c3d import MarkerTake
 
+pytestmark = pytest.mark.pinned  # the rules behind Tables I-II, in seconds: they run first
+
 CONFIG = SegmentationConfig()
 RATE = 100.0
 
