@@ -357,6 +357,10 @@ def test_without_a_hold_the_apex_is_the_slowest_moment_where_the_hand_is_furthes
     assert phases(10, MAIN, [0.5, 0.3, 0.5, 0.6, 0.5], [0.2], [-0.5, -0.6], BACK, 10) == (9, 20, 20, 28)
     # One stroke out and back with no dip: the apex is where the hand is furthest out (frame 13).
     assert phases(10, [0.3, 1.0, 2.0, -1.5, -1.0, -0.3], 10) == (9, 13, 13, 16)
+    # Out only: the furthest frame over the threshold (14), not the one after it; a dip one frame before the
+    # last frame over it (15) is the slowest moment.
+    assert phases(10, MAIN, 10)[1] == 14
+    assert phases(10, MAIN, [0.2, 0.3], 10)[1] == 15
 
 
 def test_a_take_that_begins_on_the_hold_has_its_rise_at_its_first_frame():
