@@ -635,3 +635,11 @@ def test_each_walk_reads_its_own_strokes_peak_and_nothing_past_the_window():
     assert phases(10, MAIN, 10, BACK, 1, [0.5, 0.5, 0.05], 10, hi=30)[3] == 30
     # The window's last frame (31) is over the threshold after a dip under it: the dip is the last still interval.
     assert phases(10, MAIN, 10, BACK, [0.05, 0.5], hi=31)[2] == 30
+
+
+def test_a_movement_cut_by_a_gap_in_the_first_frame_is_skipped_not_censored():
+    track = glides(6.0, (0.5, 1.2, OUT), (1.8, 2.5, BACK_3D), (3.5, 4.2, OUT), (4.8, 5.5, BACK_3D))[140:]
+    track[0] = np.nan  # the hand track starts mid-hold, one frame after a gap
+    seg = sg.segment_tracks({"right": track}, RATE)
+    assert [m.start_censored for m in seg.movements] == [False]
+    assert seg.notes[1:] == ["right hand movement peaking at 0.40 s is cut by a gap in the hand track; skipped"]
