@@ -173,6 +173,13 @@ def test_peaks_merge_unless_the_hand_comes_most_of_the_way_back_between_them():
     assert sg._merge_peaks(d2, np.array([1, 3]), CONFIG).tolist() == [3]  # the higher peak is kept
     d3 = np.array([0.0, 1.0, 0.2, 1.0, 0.0])
     assert sg._merge_peaks(d3, np.array([1, 3]), CONFIG).tolist() == [1, 3]  # back most of the way: two
+    # At exactly half the lower peak the hand has come most of the way back: two.
+    assert sg._merge_peaks(np.array([0.0, 1.0, 0.5, 1.0, 0.0]), np.array([1, 3]), CONFIG).tolist() == [1, 3]
+    # Low peaks (under 0.2 m): the valley must also be within min_prominence of the lower peak to merge.
+    assert sg._merge_peaks(np.array([0.0, 0.18, 0.085, 0.18, 0.0]), np.array([1, 3]), CONFIG).tolist() == [1]
+    # After a merge the next peak is still looked at.
+    d4 = np.array([0.0, 1.0, 0.8, 1.0, 0.0, 1.0, 0.0])
+    assert sg._merge_peaks(d4, np.array([1, 3, 5]), CONFIG).tolist() == [1, 5]
     none = sg._merge_peaks(d, np.array([], int), CONFIG)
     assert d[none].size == 0  # frame indices, usable as such even when there are none
 
@@ -182,6 +189,9 @@ def test_peaks_without_rest_between_them_split_at_the_displacement_valley():
     rest = np.array([1, 1, 0, 0, 0, 0, 0, 0, 0, 1, 1], bool)
     assert sg._extents(d, np.array([3, 7]), rest) == [(1, 5), (5, 9)]
     assert sg._extents(d, np.array([3]), rest) == [(1, 9)]
+    # Three peaks, no rest between: each boundary is the valley between the two peaks, wherever it lies.
+    d3 = np.array([0.0, 0.5, 1.0, 0.8, 0.5, 0.9, 0.3, 0.8, 0.4, 0.0])
+    assert sg._extents(d3, np.array([2, 5, 7]), d3 == 0) == [(0, 4), (4, 6), (6, 9)]
     never = np.zeros(len(d), bool)
     assert sg._extents(d, np.array([3, 7]), never) == [(None, 5), (5, None)]
 
@@ -541,11 +551,13 @@ def test_movements_cut_by_the_take_are_kept_censored_or_skipped_with_a_note():
 
 
 def test_a_movement_lasting_under_min_duration_is_skipped_with_a_note():
-    track = glides(2.0, (0.5, 0.7, OUT), (0.7, 0.9, BACK_3D))  # found lasting 0.42 s (0.49-0.91 s)
-    (m,) = sg.segment_tracks({"right": track}, RATE, SegmentationConfig(min_duration=0.42)).movements
-    assert (round(m.start * RATE), round(m.end * RATE)) == (49, 91)
+    # A quick movement, found lasting 0.42 s (0.49-0.91 s), then a slow one.
+    track = glides(4.0, (0.5, 0.7, OUT), (0.7, 0.9, BACK_3D), (1.5, 2.2, OUT), (2.8, 3.5, BACK_3D))
+    quick, slow = sg.segment_tracks({"right": track}, RATE, SegmentationConfig(min_duration=0.42)).movements
+    assert (round(quick.start * RATE), round(quick.end * RATE)) == (49, 91)
     seg = sg.segment_tracks({"right": track}, RATE, SegmentationConfig(min_duration=0.43))
-    assert (seg.movements, seg.notes) == ([], ["right hand movement peaking at 0.70 s lasts under 0.43 s; skipped"])
+    assert seg.movements == [slow]
+    assert seg.notes == ["right hand movement peaking at 0.70 s lasts under 0.43 s; skipped"]
 
 
 def test_track_shapes_are_checked_and_a_hand_never_seen_is_left_out():
@@ -557,6 +569,11 @@ def test_track_shapes_are_checked_and_a_hand_never_seen_is_left_out():
     seg = sg.segment_tracks({"left": np.full_like(track, np.nan), "right": track}, RATE)
     assert seg.notes == ["left hand track has a gap (NaN) from 0.00 to 2.00 s"]
     assert list(seg.signals) == ["right"] and [m.hand for m in seg.movements] == ["right"]
+    outer = track.copy()
+    outer[10:13] = np.nan  # missing from the outer track only
+    seg = sg.segment_tracks({"right": track}, RATE, outer={"right": outer})
+    assert seg.notes == ["right hand track has a gap (NaN) from 0.10 to 0.12 s",
+                         "right hand track from 0.00 s is under 0.5 s between gaps; skipped"]
 
 
 ON_HOLD = [-0.3, -1.0, -2.0, -1.0, -0.3, -0.05]  # a retraction from 5 cm out (the take begins on the hold)
