@@ -97,6 +97,7 @@ def test_an_open_rise_walks_back_over_a_wobble_to_half_a_percent_of_its_peak_or_
     assert sg._open_phases(v, pos, 2, len(v) - 1, 2, CONFIG, 0.0, False)[0] == 2
     # A take that begins mid-movement starts at its first frame, wherever the speed's foot is.
     assert sg._open_phases(v, pos, 0, len(v) - 1, 0, CONFIG, 0.0, True)[0] == 0
+    assert phases(1, [0.005, 0.03, 0.02], MAIN, 20, lo=0, hi=len(v) - 1, open_start=True, open_end=True)[0] == 0
 
 
 def test_an_open_rise_walks_to_half_a_percent_of_its_own_strokes_peak_not_the_next_ones():
@@ -144,6 +145,10 @@ def test_a_noisy_rest_raises_the_rest_level_by_six_robust_sds():
     assert sg._rest_level(disp, CONFIG) == pytest.approx(0.04 + 6 * 1.4826 * 0.005)
     assert sg._rest_level(np.concatenate([np.zeros(20), [0.3]]), CONFIG) == CONFIG.rest_radius  # clean rest
     assert sg._rest_level(np.array([0.01] * 9 + [0.3]), CONFIG) == CONFIG.rest_radius  # too few rest frames
+    ten = np.concatenate([np.tile([0.035, 0.045], 5), [0.3]])  # ten frames near rest are enough
+    assert sg._rest_level(ten, CONFIG) == pytest.approx(0.04 + 6 * 1.4826 * 0.005)
+    # Frames at exactly the rest radius are not near it: nine near frames, too few.
+    assert sg._rest_level(np.array([0.0] * 9 + [0.05] * 10), CONFIG) == CONFIG.rest_radius
 
 
 def test_only_long_runs_near_rest_or_runs_at_the_track_ends_are_rest():
@@ -161,6 +166,8 @@ def test_the_rest_speed_is_the_median_speed_at_rest_given_ten_rest_frames():
     short = rest.copy()
     short[:2] = False  # nine rest frames: too few to measure the noise
     assert sg._rest_speed(v, short) == 0.0
+    short[1] = True  # ten are enough
+    assert sg._rest_speed(v, short) == 0.015
 
 
 # ----- peaks and extents -----------------------------------------------------------------------------------------
@@ -206,6 +213,23 @@ def test_a_trunk_led_excursion_without_an_arm_peak_is_a_movement():
     pos[6:9, 0] = [0.1, 0.3, 0.2]
     pos[11:14, 0] = [0.02, 0.05, 0.02]
     assert sg._trunk_peaks(d, np.array([3]), at_rest, pos, CONFIG).tolist() == [3, 7]
+
+
+def test_a_trunk_led_excursion_travels_from_where_the_hand_was_at_rest():
+    # Excursions at frames 0-3 (from the track's first frame), 6-9, 12-14 and 17-19; travel along x.
+    d = np.array([0.08, 0.08, 0.08, 0.08, 0, 0, 0.05, 0.09, 0.09, 0.09, 0, 0, 0.06, 0.06, 0.06, 0, 0, 0.07, 0.07, 0.07,
+                  0])
+    at_rest = d == 0
+    x = np.zeros(len(d))
+    x[:4] = [0.0, 0.05, 0.16, 0.1]  # 0.16 m from frame 0 (0.11 from frame 1)
+    x[4:10] = [0.02, 0.0, 0.02, 0.05, 0.16, 0.1]  # 0.16 m from frame 5, where it was at rest (0.14 from 4)
+    x[12:15] = [0.2, 0.3, 0.2]  # travels far, but 0.06 m is exactly min_arm_peak: over it
+    x[17:20] = [0.05, 0.15, 0.1]  # exactly min_peak of travel: enough
+    pos = np.stack([x, np.zeros_like(x), np.zeros_like(x)], axis=1)
+    assert sg._trunk_peaks(d, np.array([], int), at_rest, pos, CONFIG).tolist() == [0, 7, 12, 17]
+    # An excursion under min_arm_peak (frames 6-9 at 0.05 m) is none, and the ones after it are still looked at.
+    low = np.where((np.arange(len(d)) >= 6) & (np.arange(len(d)) <= 9), 0.05, d)
+    assert sg._trunk_peaks(low, np.array([], int), at_rest, pos, CONFIG).tolist() == [0, 12, 17]
 
 
 def test_runs_below_the_threshold_are_taken_inside_the_window_only():
@@ -266,6 +290,14 @@ def test_a_frame_missing_from_the_outer_track_is_a_gap_in_both():
     sig = sg.hand_signals(track, RATE, "right", CONFIG, outer)
     assert np.flatnonzero(np.isnan(sig.displacement)).tolist() == [10, 11, 12]
     assert np.flatnonzero(np.isnan(sig.body_positions[:, 0])).tolist() == [10, 11, 12]
+    assert np.nanmax(np.abs(sig.body_positions)) == 0.0 and np.nanmax(np.abs(sig.positions)) == 0.0
+    np.testing.assert_array_equal(sig.rest, [0.0, 0.0, 0.0])
+    alone = sg.hand_signals(track + [1.0, 2.0, 3.0], RATE, "right", CONFIG)  # no outer track: the track itself
+    np.testing.assert_array_equal(alone.positions, alone.body_positions)
+    np.testing.assert_allclose(alone.rest, [1.0, 2.0, 3.0])
+    never = sg.hand_signals(np.full((40, 3), np.nan), RATE, "right", CONFIG)  # never seen: rest at the origin
+    np.testing.assert_array_equal(never.rest, np.zeros(3))
+    assert np.isnan(never.displacement).all()
 
 
 # ----- whole takes from hand-made tracks --------------------------------------------------------------------------
@@ -521,9 +553,9 @@ def test_filtered_signals_keep_gaps_and_a_lone_frame_stands_still():
 
 
 def test_the_rest_position_is_the_median_of_the_frames_near_the_lowest():
-    z = np.array([0.80] * 3 + [0.815] * 4 + [0.9] * 3)  # within 2 cm of the lowest decile: the first 7
+    z = np.array([1.0] * 3 + [1.02] * 4 + [1.1] * 3)  # within 2 cm of the lowest decile (2 cm included): 7
     x = np.array([0.0] * 3 + [2.0] * 4 + [5.0] * 3)
-    np.testing.assert_array_equal(sg.rest_position(np.stack([x, -x, z], axis=1)), [2.0, -2.0, 0.815])
+    np.testing.assert_array_equal(sg.rest_position(np.stack([x, -x, z], axis=1)), [2.0, -2.0, 1.02])
 
 
 def test_displacement_in_3d_or_in_the_sagittal_plane():
