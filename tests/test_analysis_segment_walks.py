@@ -132,6 +132,8 @@ def test_corrections_extend_the_rise_bump_by_bump_until_one_moves_the_hand_too_l
     assert sg._corrections(v, (still, pos[1]), 8, end, 0.018, 0.01, 0.05) == 112  # moving in one frame is enough
     assert sg._corrections(v, (still, still), 8, end, 0.018, 0.01, 0.05) == 8
     assert sg._corrections(v, pos, 8, end, 0.03, 0.01, 0.05) == 8  # 2.5 cm is under a 3 cm minimum
+    moved = float(np.linalg.norm(pos[0][60] - pos[0][8]))  # the first bump's travel, to the rest after it
+    assert sg._corrections(v, pos, 8, end, moved, 0.01, 0.05) == 112  # exactly the minimum is enough
     assert sg._corrections(v, pos, 8, 70, 0.018, 0.01, 0.05) == 58  # the second bump runs into the retraction
     # A bump of 1.25 cm between them is sway: the hold begins there, and the bump after it is not the rise's.
     v, pos = stroke(3, MAIN, 1, CORRECTION, 5, list(0.5 * np.array(CORRECTION)), 5, CORRECTION, 30)
@@ -543,12 +545,14 @@ def test_filtered_signals_keep_gaps_and_a_lone_frame_stands_still():
     track[:, 0] = np.arange(30) / 100.0  # 1 m/s along x
     track[12:14] = np.nan
     track[15] = np.nan
+    track[18] = np.nan
     pos, speed = sg.filtered(track, 100.0, 10.0)
-    assert np.flatnonzero(np.isnan(speed)).tolist() == [12, 13, 15]
+    assert np.flatnonzero(np.isnan(speed)).tolist() == [12, 13, 15, 18]
     np.testing.assert_array_equal(pos[14], track[14])  # a one-frame run
     assert speed[14] == 0.0
+    np.testing.assert_allclose(speed[16:18], 1.0)  # a two-frame run: its one difference
     np.testing.assert_allclose(speed[:12], 1.0, atol=0.02)
-    np.testing.assert_allclose(speed[16:], 1.0, atol=0.02)
+    np.testing.assert_allclose(speed[19:], 1.0, atol=0.02)
     np.testing.assert_allclose(sg.hand_speed(track, 100.0, 10.0), speed)
 
 
