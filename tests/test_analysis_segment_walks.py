@@ -97,7 +97,6 @@ def test_an_open_rise_walks_back_over_a_wobble_to_half_a_percent_of_its_peak_or_
     assert sg._open_phases(v, pos, 2, len(v) - 1, 2, CONFIG, 0.0, False)[0] == 2
     # A take that begins mid-movement starts at its first frame, wherever the speed's foot is.
     assert sg._open_phases(v, pos, 0, len(v) - 1, 0, CONFIG, 0.0, True)[0] == 0
-    assert phases(1, [0.005, 0.03, 0.02], MAIN, 20, lo=0, hi=len(v) - 1, open_start=True, open_end=True)[0] == 0
 
 
 def test_an_open_rise_walks_to_half_a_percent_of_its_own_strokes_peak_not_the_next_ones():
@@ -105,6 +104,11 @@ def test_an_open_rise_walks_to_half_a_percent_of_its_own_strokes_peak_not_the_ne
     # 0.0025 m/s, past 0.005 m/s at frame 1.
     v, pos = stroke([0.0, 0.005, 0.5, 0.0, 3.0, 1.0, 0.2], 10)
     assert sg._open_phases(v, pos, 0, len(v) - 1, 0, CONFIG, 0.0, False)[0] == 0
+
+
+def test_a_take_cut_at_both_ends_on_its_rise_and_its_hold_starts_at_its_first_frame():
+    v, _ = stroke(1, [0.005, 0.03, 0.02], MAIN, 20)
+    assert phases(1, [0.005, 0.03, 0.02], MAIN, 20, lo=0, hi=len(v) - 1, open_start=True, open_end=True)[0] == 0
 
 
 def test_an_open_rise_that_the_take_ends_on_its_first_frame_over_the_threshold():
@@ -149,8 +153,8 @@ def test_a_noisy_rest_raises_the_rest_level_by_six_robust_sds():
     assert sg._rest_level(np.array([0.01] * 9 + [0.3]), CONFIG) == CONFIG.rest_radius  # too few rest frames
     ten = np.concatenate([np.tile([0.035, 0.045], 5), [0.3]])  # ten frames near rest are enough
     assert sg._rest_level(ten, CONFIG) == pytest.approx(0.04 + 6 * 1.4826 * 0.005)
-    # Frames at exactly the rest radius are not near it: nine near frames, too few.
-    assert sg._rest_level(np.array([0.0] * 9 + [0.05] * 10), CONFIG) == CONFIG.rest_radius
+    # A frame at exactly the rest radius is not near it: nine near frames, too few.
+    assert sg._rest_level(np.array([0.03] * 5 + [0.04] * 4 + [0.05, 0.3]), CONFIG) == CONFIG.rest_radius
 
 
 def test_only_long_runs_near_rest_or_runs_at_the_track_ends_are_rest():
