@@ -170,3 +170,18 @@ def test_robust_stats_and_the_per_quadrant_summary():
     assert fl["style_distance_m"]["mean"] == pytest.approx(0.2)
     assert s["per_quadrant"]["back_right_bottom"]["angle_deg"]["n"] == 1
     assert s["overall"]["r_max"]["n"] == 3 and s["overall"]["angle_deg"]["n"] == 1
+
+
+def test_a_target_is_trained_on_when_any_one_training_target_is_within_a_centimetre():
+    # Several training targets: each is its own distance away (not the norm of all offsets together).
+    eps = at([0.5, 0.5, 0.5], [0.9, 0.9, 0.9])
+    many = Recorded({"train_targets": [[2.0, 2.0, 2.0], [0.505, 0.5, 0.5], [-1.0, 0.0, 1.0]]}, RECORD)
+    assert pr.heldout_status(many, eps).per_episode == [pr.TRAINED_ON, pr.NEVER_SEEN]
+
+
+def test_the_ground_truth_has_no_style_distance_and_no_falls(episodes):
+    row = pr.ground_truth_result(episodes[:2], "full")
+    for ep in row.per_episode:
+        assert (ep["fell"], ep["imitation_error_m"], ep["imitation_error_aligned_m"]) == (0.0, 0.0, 0.0)
+    for key in ("imitation_error_m", "imitation_error_aligned_m"):
+        assert row.summary[key]["mean"] == 0.0 and row.summary[key]["n"] == 2
