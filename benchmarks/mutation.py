@@ -146,7 +146,7 @@ def mutmut_run(work: Path, env: dict, children: int, niceness: int, names: list[
 
 def refresh_tests(work: Path, tests: list[str]) -> None:
     """Bring a finished run's copy up to this checkout's tests (and ``MODULES``' choice of them)."""
-    shutil.copytree(ROOT / "tests", work / "tests", dirs_exist_ok=True,
+    shutil.copytree(ROOT / "tests/", work / "tests/", dirs_exist_ok=True,  # the copy's, as work_copy made it
                     ignore=shutil.ignore_patterns("__pycache__"))
     config = (work / "pyproject.toml").read_text()
     config = re.sub(r"^pytest_add_cli_args_test_selection = .*$",
