@@ -26,7 +26,7 @@ from deixis.fileio import write_text_atomic
 from deixis.rl.policy import bundled_policies, bundled_summary_file, load_policy
 from deixis.sim.config import SimConfig
 
-ORDER = ("anywhere", "context", "dm32", "amp-fr", "dm16-wr", "dm16", "dm4")
+ORDER = ("anywhere", "anywhere-sphere", "context", "dm32", "amp-fr", "dm16-wr", "dm16", "dm4")
 HEADER = ("| config | settings | samples | training time | r_I (clips) | r_G (clips) | falls (clips) | held-out split "
           "| held-out r_max | held-out r_mean | held-out falls |\n"
           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
@@ -92,7 +92,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
 
-    names = [n for n in ORDER if n in bundled_policies()]
+    bundled = bundled_policies()
+    names = [n for n in ORDER if n in bundled] + [n for n in bundled if n not in ORDER]  # none left out
     base = baseline()
     lines = [HEADER, row("baseline", base, "standing still (action 0)", "-", "0", "-")]
     payload = {"baseline": base, "policies": {}}
