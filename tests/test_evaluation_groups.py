@@ -55,6 +55,7 @@ def test_precision_by_group_summarises_every_region():
         assert g["angle_deg"]["n"] == 2 and 0.0 <= g["within_5deg"] <= 1.0 and g["trunk_tilt_deg"]["median"] >= 0
 
 
+@pytest.mark.slow  # 5 s: 30 rollouts per region through the CLI
 def test_evaluate_group_targets_writes_the_tables(tmp_path):
     out = tmp_path / "ev"
     run = subprocess.run([sys.executable, "-m", "deixis.cli", "evaluate", "dm4", "--group-targets", "2", "--out",

@@ -169,6 +169,7 @@ def bad_flags(draw):
     return command, flags
 
 
+@pytest.mark.slow  # 5 s: many CLI runs
 @given(bad_flags())
 def test_bad_flags_are_refused_in_one_line(server, workspace, probe):
     command, flags = probe

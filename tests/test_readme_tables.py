@@ -94,6 +94,7 @@ def test_tables_iii_iv_are_what_deixis_evaluate_prints(tmp_path, shipped):
     assert_same_table(result.paths["markdown"].read_text(), machine, expected)
 
 
+@pytest.mark.slow  # 30 s: the referential evaluation; its observer constants are pinned fast in test_pinned_formulas.py
 def test_table_v_is_what_deixis_evaluate_referential_prints(shipped):
     tool = load_script("tools/refresh_readme_tables.py")
     command = next(k for k in readme_blocks() if "--referential" in k)

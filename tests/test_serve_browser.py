@@ -31,6 +31,7 @@ def screenshot(browser: str, url: str, out, budget_ms: int = 4000) -> subprocess
         capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.slow  # a headless Chromium
 def test_the_page_shows_the_character_pointing(tmp_path):
     browser = chromium()
     port = free_port()

@@ -129,6 +129,7 @@ def test_generate_hold_gives_a_whole_gesture_that_ends_at_rest():
     assert held.clip.duration < meta["withdrawn_s"] + 3.0
 
 
+@pytest.mark.slow  # 4 s: a generate run
 def test_generate_hold_refuses_a_policy_that_cannot_retract(tmp_path):
     import subprocess
     import sys

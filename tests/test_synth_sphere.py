@@ -108,6 +108,7 @@ def test_sphere_selections_are_three_per_band_and_side_and_disjoint(sphere):
         assert all(sphere.task(r.take) == "single" for r in sphere.selection(name).refs)
 
 
+@pytest.mark.slow  # 7 s: segments both datasets
 def test_sphere_strokes_are_skewed_and_the_paper_ones_are_not(sphere, synthetic_dataset):
     from deixis.body import wrist_positions
 
