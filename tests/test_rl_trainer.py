@@ -243,7 +243,8 @@ def test_learning_curves_plot(tmp_path):
     (tmp_path / "summary.json").write_text(json.dumps(summary))
     plot_learning_curves([load_run_summary(tmp_path / "summary.json")], tmp_path / "curves.png")
     assert (tmp_path / "curves.png").read_bytes()[:4] == b"\x89PNG"
-    assert 0 < summary["eval_history"][0]["wall_seconds"] <= summary["wall_seconds"]  # for curves against time
+    # For curves against time; rounded to 0.1 s, so a tiny run on a fast machine may check at 0.0.
+    assert 0 <= summary["eval_history"][0]["wall_seconds"] <= summary["wall_seconds"]
     plot_learning_curves([load_run_summary(tmp_path / "summary.json")], tmp_path / "by_time.png", x_axis="minutes")
     assert (tmp_path / "by_time.png").read_bytes()[:4] == b"\x89PNG"
 
