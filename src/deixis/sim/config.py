@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import asdict, dataclass, field, fields
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar
 
 from deixis.errors import DeixisError, DeprecatedKeyWarning, short_repr
 from deixis.observer import VIEWPOINTS
@@ -40,12 +40,24 @@ PHYSICS_SUBSTEPS = 8  # physics steps per control step (1/240 s each)
 DEEPMIMIC_TRACKING_WEIGHT = 0.7  # w_I of the paper's eq. 1 (w_G = 0.3)
 
 
+@dataclass(frozen=True)
+class NumberList:
+    """A field that is a list of plain numbers, each taken by ``accept`` (the whole list also by ``whole``), not
+    empty unless ``allow_empty``; refused as "must be ``what``"."""
+
+    what: str
+    accept: Callable[[float], bool]
+    allow_empty: bool = False
+    whole: Callable[[tuple[float, ...]], bool] = lambda values: True
+
+
 class _Section:
-    """Shared checks of a section: its RANGES and CHOICES, booleans, and whole numbers made ints."""
+    """Shared checks of a section: its RANGES, CHOICES and LISTS, booleans, and whole numbers made ints."""
 
     KEY: ClassVar[str] = ""  # the section's key in SimConfig
     RANGES: ClassVar[dict[str, Range]] = {}
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {}
+    LISTS: ClassVar[dict[str, NumberList]] = {}  # made tuples of floats
     FLAGS: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
@@ -61,6 +73,12 @@ class _Section:
         for name, spec in self.RANGES.items():
             if spec.integer:
                 object.__setattr__(self, name, int(getattr(self, name)))
+        for name, spec in self.LISTS.items():
+            given = getattr(self, name)
+            values = _number_list(given, spec.accept, spec.allow_empty)
+            if values is None or not spec.whole(values):
+                raise DeixisError(f"{where}.{name} must be {spec.what}, got {short_repr(given)}")
+            object.__setattr__(self, name, values)
 
 
 @dataclass(frozen=True)
@@ -101,14 +119,9 @@ class EpisodeConfig(_Section):
     RANGES: ClassVar[dict[str, Range]] = {
         "rsi_probability": fraction(), "episode_seconds": positive(), "fall_height": positive(),
         "contact_margin": non_negative(), "max_joint_speed": positive(), "withdraw_fraction": fraction()}
-
-    def check(self, where: str) -> None:
-        super().check(where)
-        after = _number_list(self.withdraw_after_s, lambda v: 0.0 <= v <= 60.0, allow_empty=False)
-        if after is None or len(after) != 2 or after[0] > after[1]:
-            raise DeixisError(f"{where}.withdraw_after_s must be a [low, high] pair of seconds in [0, 60] with "
-                              f"low <= high, got {short_repr(self.withdraw_after_s)}")
-        object.__setattr__(self, "withdraw_after_s", after)
+    LISTS: ClassVar[dict[str, NumberList]] = {"withdraw_after_s": NumberList(
+        "a [low, high] pair of seconds in [0, 60] with low <= high", lambda v: 0.0 <= v <= 60.0,
+        whole=lambda pair: len(pair) == 2 and pair[0] <= pair[1])}
 
 
 @dataclass(frozen=True)
@@ -225,19 +238,10 @@ class ContextConfig(_Section):
         "context_clutter_half_size": positive()}
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {"context_mode": CONTEXT_MODES,
                                                      "context_viewpoint": tuple(VIEWPOINTS)}
-
-    def check(self, where: str) -> None:
-        super().check(where)
-        seps = _number_list(self.context_separation_deg, lambda v: 0 < v < 180, allow_empty=False)
-        if seps is None:
-            raise DeixisError(f"{where}.context_separation_deg must be a non-empty list of angles in (0, 180) "
-                              f"degrees, got {short_repr(self.context_separation_deg)}")
-        object.__setattr__(self, "context_separation_deg", seps)
-        weights = _number_list(self.observer_eye_weights, lambda v: 0.0 <= v <= 1.0, allow_empty=True)
-        if weights is None:
-            raise DeixisError(f"{where}.observer_eye_weights must be a list of weights in [0, 1] (empty: the "
-                              f"viewpoint's own), got {short_repr(self.observer_eye_weights)}")
-        object.__setattr__(self, "observer_eye_weights", weights)
+    LISTS: ClassVar[dict[str, NumberList]] = {
+        "context_separation_deg": NumberList("a non-empty list of angles in (0, 180) degrees", lambda v: 0 < v < 180),
+        "observer_eye_weights": NumberList("a list of weights in [0, 1] (empty: the viewpoint's own)",
+                                           lambda v: 0.0 <= v <= 1.0, allow_empty=True)}
 
 
 @dataclass(frozen=True)
