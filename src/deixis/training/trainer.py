@@ -148,6 +148,7 @@ class Trainer:
                  progress: bool = True, tensorboard: bool = True,
                  evaluate: Callable[[Policy], dict[str, Any]] | None = None, record: dict[str, Any] | None = None):
         from deixis.sim import AMPReferenceSampler, PointingVecEnv
+        from deixis.sim.reward_terms import style_term
 
         self.exp = experiment
         self.out = Path(out_dir)
@@ -167,6 +168,7 @@ class Trainer:
         if experiment.uses_amp:
             self.reference = AMPReferenceSampler(self.clips, self.env.control_dt, experiment.sim.amp.amp_frames)
             self.amp = AMP(self.reference.dim, experiment.amp, self.reference.feature_scale)
+            self.style = style_term(self.env.reward_terms)  # the reward's one term that the env cannot know
         self.counters = Counters()
         self._stop_requested = False
         self._check = evaluate
@@ -240,11 +242,9 @@ class Trainer:
         # one thread beside MuJoCo's (more threads there fight over the cores and slow both).
         torch.set_num_threads(t.update_threads or os.cpu_count() or 1)
         if self.amp is not None:
-            from deixis.sim.reward_terms import style_term
-
             features = np.concatenate(recorder.amp_obs)
             style = self.amp.style_reward(features)
-            term = style_term(self.env.reward_terms)  # the reward's one term that the env cannot know
+            term = self.style
             rollout.rewards = rollout.rewards + term.weight * torch.as_tensor(
                 style.reshape(rollout.rewards.shape), dtype=torch.float32)
             log[term.value] = float(style.mean())
