@@ -45,6 +45,20 @@ def test_after_the_withdrawal_the_task_pays_for_rest_not_for_pointing():
     assert rw.rest_reward(np.array([[0.1, 0, 0]]), np.zeros((1, 3)), 40.0)[0] == pytest.approx(np.exp(-0.4))
 
 
+def test_the_rest_term_has_a_weight_of_its_own_when_one_is_given():
+    """sim.reward.w_rest replaces the default w_task + w_precision; pointing's pay is unchanged."""
+    config = SimConfig().with_updates(**WITHDRAWING, w_rest=0.2)
+    assert config.rest_weight == 0.2 and SimConfig().with_updates(**WITHDRAWING).rest_weight == pytest.approx(0.8)
+    env = PointingVecEnv(2, None, config, autoreset=False)
+    env.reset(seed=0, options={"init": "rest", "target": [2.0, -0.9, 1.45], "hand": "right", "withdraw": [0.0, np.inf]})
+    _, reward, _, _, info = env.step(np.zeros((2, 28)))
+    assert reward[0] == pytest.approx(0.2 * info["reward_rest"][0], rel=1e-6)
+    assert info["reward_share_rest"][0] == pytest.approx(reward[0], rel=1e-6)
+    assert reward[1] == pytest.approx(0.5 * info["reward_pointing"][1] + 0.3 * info["reward_precision"][1], rel=1e-6)
+    with pytest.raises(DeixisError, match="w_rest"):
+        SimConfig().with_updates(w_rest=-0.1)
+
+
 def test_training_episodes_withdraw_a_clips_own_target_when_its_person_retracted():
     from deixis.default_data import open_dataset
 

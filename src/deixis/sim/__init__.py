@@ -32,8 +32,8 @@ API (stable):
   Reward: the sum of ``deixis.sim.reward_terms``'s named, weighted terms (``env.reward_terms``), in order
   ``w_tracking * r_I`` (DeepMimic's imitation reward; in amp mode only in episodes at their clip's own target)
   + ``w_task * g * r_G`` (task mode: weight 1) + ``w_precision * g * r_P`` + ``w_legibility * g * r_L`` +
-  ``(w_task + w_precision) * r_rest`` once the target is withdrawn (with ``observe_withdrawal``), where g is 1
-  from the task's onset (``task_onset_s``) until the target's withdrawal, else 0; in amp mode the
+  ``w_rest * r_rest`` once the target is withdrawn (with ``observe_withdrawal``; w_rest defaults to w_task +
+  w_precision), where g is 1 from the task's onset (``task_onset_s``) until the target's withdrawal, else 0; in amp mode the
   trainer adds the last term, ``w_style`` times the discriminator's style reward. ``info["reward_share_<term>"]``
   is each term's weighted share. A blown-up step gives 0.
 

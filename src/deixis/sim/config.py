@@ -153,9 +153,10 @@ class RewardConfig(_Section):
     task_onset_s: float = 0.0
     # Legibility: w_legibility * the observer's posterior of the target among the distractors (context section).
     w_legibility: float = 0.0
-    # After a withdrawal the task pays exp(-rest_scale * |wrist - rest wrist|^2) instead, weighted by
-    # w_task + w_precision.
+    # After a withdrawal the task pays w_rest * exp(-rest_scale * |wrist - rest wrist|^2) instead; w_rest None =
+    # w_task + w_precision, what pointing pays at most (D31: so much that resting outbid pointing).
     rest_scale: float = 40.0
+    w_rest: float | None = None
 
     RANGES: ClassVar[dict[str, Range]] = {
         "w_tracking": non_negative(optional=True), "w_task": non_negative(), "w_style": non_negative(),
@@ -163,7 +164,7 @@ class RewardConfig(_Section):
         "com_weight": non_negative(), "pose_scale": non_negative(), "velocity_scale": non_negative(),
         "end_effector_scale": non_negative(), "com_scale": non_negative(), "w_precision": non_negative(),
         "precision_sd_deg": Range(0.0, 90.0, low_open=True), "task_onset_s": Range(0.0, 10.0),
-        "w_legibility": non_negative(), "rest_scale": positive()}
+        "w_legibility": non_negative(), "rest_scale": positive(), "w_rest": non_negative(optional=True)}
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
         "pointing_variant": REWARD_VARIANTS, "pointing_rule": RULES, "precision_ray": PRECISION_RAYS}
 
@@ -314,6 +315,13 @@ class SimConfig:
         if self.reward.w_tracking is not None:
             return self.reward.w_tracking
         return DEEPMIMIC_TRACKING_WEIGHT if self.mode == "deepmimic" else 0.0
+
+    @property
+    def rest_weight(self) -> float:
+        """``reward.w_rest``, or where it is None the weight pointing pays with: w_task + w_precision."""
+        if self.reward.w_rest is not None:
+            return self.reward.w_rest
+        return self.reward.w_task + self.reward.w_precision
 
     @property
     def control_dt(self) -> float:

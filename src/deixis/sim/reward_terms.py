@@ -9,7 +9,7 @@ env reports each step) and its gate g_k (0 or 1 per env). In summing order:
   ``task``       ``w_task`` x r_G, the pointing reward (task mode: weight 1), from the task's onset on;
   ``precision``  ``w_precision`` x the precision term, from the onset on;
   ``legibility`` ``w_legibility`` x the observer's posterior of the target among the distractors, from the onset;
-  ``rest``       (``w_task`` + ``w_precision``) x the return to rest, once the target is withdrawn;
+  ``rest``       ``w_rest`` (default ``w_task`` + ``w_precision``) x the return to rest, once the target is withdrawn;
   ``style``      ``w_style`` x the discriminator's style reward (amp mode): the trainer supplies its value at
                  update time, so the env's reward holds every term but this one.
 
@@ -47,7 +47,7 @@ def reward_terms(config: SimConfig) -> tuple[RewardTerm, ...]:
               RewardTerm("precision", c.reward.w_precision, "reward_precision", "onset"),
               RewardTerm("legibility", c.reward.w_legibility, "reward_legibility", "onset")]
     if c.observation.observe_withdrawal:
-        terms.append(RewardTerm("rest", c.reward.w_task + c.reward.w_precision, "reward_rest", "withdrawn"))
+        terms.append(RewardTerm("rest", c.rest_weight, "reward_rest", "withdrawn"))
     if c.mode == "amp":
         terms.append(RewardTerm("style", c.reward.w_style, "reward_style", by_trainer=True))
     return tuple(terms)
