@@ -92,7 +92,8 @@ class FakeWindow:
     """What run_window uses of MuJoCo's passive viewer handle; closes itself after a few frames. Like MuJoCo's,
     its lock is not reentrant, and set_texts and sync take it themselves: called under it, they would hang."""
 
-    def __init__(self, model, frames=3):
+    def __init__(self, model, frames=3, data=None):
+        self.model, self.data = model, data
         self.user_scn = mujoco.MjvScene(model, maxgeom=10)
         self.cam = mujoco.MjvCamera()
         self.frames, self.synced, self.texts = frames, 0, None
@@ -127,16 +128,32 @@ def test_window_loop_draws_target_and_pointing_ray(session, monkeypatch):
 
     def launch_passive(model, data, key_callback=None, show_left_ui=True, show_right_ui=True):
         assert key_callback == session.handle_key and not show_left_ui and not show_right_ui
-        windows.append(FakeWindow(model))
+        windows.append(FakeWindow(model, data=data))
         return windows[0]
 
     monkeypatch.setattr(mujoco.viewer, "launch_passive", launch_passive)
     summary = viewer.run_window(session, realtime=False)
     window = windows[0]
     assert window.synced == 3 and summary["frames"] == 3
-    assert window.user_scn.ngeom == 2  # target sphere and the pointing ray (dm32's: the forearm's)
-    assert window.user_scn.geoms[0].type == mujoco.mjtGeom.mjGEOM_SPHERE
-    np.testing.assert_allclose(window.user_scn.geoms[0].pos, session.target, atol=1e-6)
+    # The target is a body of the window's model, where the window's first frame draws it (the scene's user
+    # geoms reach the window only at its first sync): shown, at the session's target.
+    model, data = window.model, window.data
+    target_geom = model.geom(viewer.VIEW_TARGET).id
+    assert model.geom_contype[target_geom] == model.geom_conaffinity[target_geom] == 0
+    np.testing.assert_allclose(data.geom_xpos[target_geom], session.target, atol=1e-9)
+    assert model.nq == humanoid().model.nq and model.nbody == humanoid().model.nbody + 1
+    assert window.user_scn.ngeom == 1  # the pointing ray (dm32's: the forearm's)
+    assert window.user_scn.geoms[0].type == mujoco.mjtGeom.mjGEOM_CAPSULE
+    # The model the window loads frames the character and the target as its default free camera (what MuJoCo's
+    # viewer aligns to when it loads a model under a name), with the humanoid's depth range.
+    aligned = mujoco.MjvCamera()
+    mujoco.mjv_defaultFreeCamera(model, aligned)
+    expected = viewer.view_camera(mujoco_chest(session.qpos), session.target)
+    np.testing.assert_allclose(aligned.lookat, expected[0], atol=0.05)
+    assert (aligned.distance, aligned.azimuth, aligned.elevation) == pytest.approx(expected[1:], rel=0.05, abs=1)
+    rest = humanoid().model
+    assert model.vis.map.znear * model.stat.extent == pytest.approx(rest.vis.map.znear * rest.stat.extent)
+    assert model.vis.map.zfar * model.stat.extent == pytest.approx(rest.vis.map.zfar * rest.stat.extent)
     (_, _, status, _), (_, _, keys, actions) = window.texts
     assert session.policy.name in status and "Up / Down" in keys and "next / previous target" in actions
     assert session.rule == "forearm" and "forearm-target angle" in status
@@ -204,7 +221,7 @@ def test_window_draws_the_eye_fingertip_ray_and_names_it(eye_rule_policy, monkey
         data = mujoco.MjData(humanoid().model)
         data.qpos[:] = eye.qpos
         mujoco.mj_kinematics(humanoid().model, data)
-        ray = windows[0].user_scn.geoms[1]
+        ray = windows[0].user_scn.geoms[0]  # the target is a body of the window's model
         assert ray.type == mujoco.mjtGeom.mjGEOM_CAPSULE
         for rule, close in (("eye_fingertip", True), ("forearm", False)):  # the capsule's middle is the ray's
             middle = pointing_ray(data, "right", eye.target, rule).mean(axis=0)

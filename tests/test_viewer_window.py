@@ -1,8 +1,9 @@
 """`deixis view` in a real window: MuJoCo's passive viewer (GLFW) on a virtual X server (Xvfb), for a few
 seconds. The policy must advance (the reward changes, the fingertip moves toward the target) on the wall clock
 (a slow software GL drops drawn frames; the motion keeps time, or the window says it cannot), and screenshots
-of the display, the first as soon as the window shows its first frame, must show the character and the target
-sphere. `--clip` mode plays a generated file with its own status line and keys.
+of the display, taken from the start as fast as they come, must show the character and the target sphere in
+every picture the window draws, from its first on. `--clip` mode plays a generated file with its own status line
+and keys.
 
 Needs Xvfb and ImageMagick's `import` (Debian: apt-get install xvfb imagemagick; `.ci/run` installs them).
 Without them the test skips, except on CI (CI=true), where it fails.
@@ -16,6 +17,7 @@ import select
 import shutil
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -87,31 +89,43 @@ def complete(path) -> bool:
 
 
 def run_view(display, args, shots, tmp_path):
-    """Run `deixis view ARGS --report` in the window; screenshot at once when its first frame is up (its keys
-    are printed then), and again after each of ``shots`` seconds. Returns the report and the screenshots."""
+    """Run `deixis view ARGS --report` in the window. From the moment it starts, screenshot the display as fast
+    as ImageMagick can, until the window's first complete picture is up (MuJoCo's textures drawn) after its
+    keys are printed; then again after each of ``shots`` seconds. Returns the report, every screenshot in which
+    the window had drawn the model (the "loading" screens before it are blank), and the output."""
     env = dict(os.environ, DISPLAY=display, MUJOCO_GL="glfw")
     env.pop("WAYLAND_DISPLAY", None)
     report = tmp_path / "report.json"
     command = [sys.executable, "-m", "deixis.cli", "view", *map(str, args), "--report", str(report)]
     view = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    output, images = [], []
+    output, early = [], []
+    keys_printed, stop_early = threading.Event(), threading.Event()
+
+    def screenshots_from_the_start():
+        for k in range(600):
+            if stop_early.is_set():
+                return
+            try:
+                early.append(screenshot(display, env, tmp_path / f"early{k:03d}.png"))
+            except subprocess.CalledProcessError:  # no window mapped yet
+                pass
+            if keys_printed.is_set() and early and complete(early[-1]):
+                return
+            time.sleep(0.1)  # leave the window's software GL some of the CPU
+
+    shooter = threading.Thread(target=screenshots_from_the_start, daemon=True)
+    shooter.start()
+    images = []
     try:
         for line in view.stdout:  # the window is up, on its first frame, once the keys are printed
             output.append(line)
             if line.startswith((KEY_HELP[:20], CLIP_KEY_HELP[:20])):
                 break
+        keys_printed.set()
         assert view.poll() is None, "deixis view ended before its window opened:\n" + "".join(output)
-        # The window's first pictures (software GL takes a moment to draw them). MuJoCo's very first render
-        # under Xvfb comes before its textures are up and ignores the camera (a close-up of the legs without the
-        # floor's checks, whatever the camera), for a render or two; the first complete picture after it (the
-        # sky's gradient and the floor's checks drawn) must show the character and the target. The camera of
-        # the first frame itself is checked in the report.
-        for k in range(150):
-            images.append(screenshot(display, env, tmp_path / f"first{k}.png"))
-            if complete(images[-1]):
-                break
-            time.sleep(0.2)
-        images = images[-1:]
+        shooter.join(timeout=120)
+        stop_early.set()
+        images = [path for path in early if not blank(path)]
         for k, wait in enumerate(shots):
             time.sleep(wait)
             images.append(screenshot(display, env, tmp_path / f"shot{k}.png"))
@@ -119,12 +133,14 @@ def run_view(display, args, shots, tmp_path):
         rest, _ = view.communicate(timeout=120)
         output.append(rest)
     finally:
+        stop_early.set()
         if view.poll() is None:
             view.kill()
             view.communicate()
     text = "".join(output)
     assert view.returncode == 0, text
     assert "Traceback" not in text and "Segmentation" not in text, text
+    assert len(images) > len(shots), "no screenshot caught the window's first pictures"
     return json.loads(report.read_text()), images, text
 
 
@@ -153,13 +169,13 @@ def assert_keeps_time(summary):
 
 def test_view_runs_the_policy_in_a_real_window(display, synthetic_dataset, tmp_path):
     summary, shots, _ = run_view(display, ["amp-fr", "--target", *TARGET, "--dataset", synthetic_dataset.root,
-                                           "--seconds", "8"], [2.0], tmp_path)
+                                           "--seconds", "12"], [2.0], tmp_path)
     first, last = summary["first"], summary["last"]
     assert summary["frames"] >= 5, summary  # it kept drawing (a slow software GL still does a few per second)
     assert "amp-fr: your target, right hand, target (2.00, -0.90, 1.45) m" in last["status"]
     assert last["reward"] != first["reward"] and last["best_reward"] > first["reward"] + 0.05, summary
     assert last["fingertip_to_target_m"] < first["fingertip_to_target_m"] - 0.1, summary  # toward the target
-    assert 7.5 < summary["seconds"] < 60
+    assert 11.5 < summary["seconds"] < 60
     assert "Up / Down" in summary["keys"]
     assert_keeps_time(summary)
     # The first frame's camera frames the character at rest and the target (view_camera of both).

@@ -35,7 +35,7 @@ from deixis.outputs.live import Goal, LiveSession
 DEFAULT_PORT = 8080
 DEFAULT_TARGET = (2.0, -0.9, 1.45)
 HANDS = ("auto", "right", "left")
-TARGET_RGB = (242, 38, 26)  # the target sphere, as in MuJoCo's window (render.add_sphere)
+TARGET_RGB = (242, 38, 26)  # the target sphere, as in MuJoCo's window (render.TARGET_RGBA)
 RAY_RGB = (255, 204, 0)
 FLOOR_RGB = (205, 210, 215)
 #: Sky and ground light in place of viser's default environment map, near its look (the shirt's median colour

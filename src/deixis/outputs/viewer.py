@@ -128,23 +128,82 @@ def _aim(cam, model, data, target: np.ndarray | None) -> None:
     cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
 
 
+#: The viewer model's target body: a mocap sphere, so that the target is in the window's first drawn frame (the
+#: scene's user geoms, where the pointing ray is drawn, reach the window only at its first sync).
+VIEW_TARGET = "view_target"
+
+
+def viewer_model():
+    """The humanoid with the target as a mocap body (``VIEW_TARGET``: a red sphere that collides with nothing).
+    The humanoid's bodies, joints and sites keep their ids."""
+    import mujoco
+
+    from deixis.body import asset_xml
+    from deixis.outputs.render import TARGET_RGBA
+
+    spec = mujoco.MjSpec.from_string(asset_xml())
+    body = spec.worldbody.add_body(name=VIEW_TARGET, mocap=True, pos=[0.5, 0.0, 1.0])  # inside the scene's extent
+    body.add_geom(name=VIEW_TARGET, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.06, 0.0, 0.0],
+                  rgba=TARGET_RGBA, contype=0, conaffinity=0)
+    return spec.compile()
+
+
+#: Where the target sphere waits while there is no target: beyond the far clip plane (200 m), reflection and all.
+NO_TARGET = np.array([0.0, 0.0, -1e4])
+
+
+def show_target(model, data, target: np.ndarray | None) -> None:
+    """Put the viewer model's target sphere at ``target``, or out of sight (None). It is moved rather than made
+    transparent, since the window takes the data it draws at each sync but not (in every MuJoCo) the model."""
+    data.mocap_pos[model.body(VIEW_TARGET).mocapid[0]] = NO_TARGET if target is None else target
+
+
+def framing_model(model, data, target: np.ndarray | None):
+    """A copy of ``model`` whose default free camera is ``view_camera``'s framing of the character and
+    ``target``: MuJoCo sets that camera (``mjv_defaultFreeCamera``: lookat = ``stat.center``, distance = 1.5 x
+    ``stat.extent``, ``vis.global`` azimuth and elevation) when its viewer loads a model, and Ctrl+A brings it
+    back. ``stat.extent`` also scales the clip planes, shadows and fog, so their factors are divided by the same
+    ratio: the rendered depths stay the model's."""
+    import copy
+
+    framed = copy.copy(model)
+    lookat, distance, azimuth, elevation = view_camera(data.xpos[model.body("chest").id], target,
+                                                       fovy=float(model.vis.global_.fovy))
+    ratio = (distance / 1.5) / float(model.stat.extent)
+    framed.stat.center[:] = lookat
+    framed.stat.extent = distance / 1.5
+    framed.vis.global_.azimuth, framed.vis.global_.elevation = azimuth, elevation
+    for name in ("znear", "zfar", "shadowclip", "fogstart", "fogend"):
+        setattr(framed.vis.map, name, getattr(model.vis.map, name) / ratio)
+    return framed
+
+
 def launch_framed(model, data, target: np.ndarray | None, **kwargs):
-    """MuJoCo's passive viewer on ``model`` and ``data``, its camera aimed (``view_camera``) before the window
-    draws its first frame. The viewer makes its camera itself (``mujoco.MjvCamera()``, looking at the origin from
-    2 m: a close-up of the legs) and starts drawing before ``launch_passive`` returns; a software GL then shows
-    that frame for a second. So the camera it makes is, for the launch only, one already aimed."""
+    """MuJoCo's passive viewer on ``data``, aimed at the character and ``target`` (``view_camera``) from its
+    first drawn frame on.
+
+    The viewer resets its camera to MuJoCo's default (the origin from 2 m: a close-up of the legs) when its render
+    loop starts, and draws the model's first frame in the same pass that loads it, before ``launch_passive``
+    returns; aiming the camera afterwards leaves that first frame wrong (a software GL shows it for a second). A
+    viewer that loads a model under a name aligns its camera to the model's default free camera in that pass, so
+    the viewer is given ``framing_model``'s copy of the model under a name. (That takes MuJoCo's internal
+    ``_reload``; a MuJoCo without it still launches, aimed from its second frame on.)"""
     import mujoco
     import mujoco.viewer
 
-    cam = mujoco.MjvCamera()
-    _aim(cam, model, data, target)
-    make = mujoco.MjvCamera
-    mujoco.MjvCamera = lambda: cam
+    reload = getattr(mujoco.viewer, "_reload", None)
+
+    def reload_named(simulate, loader, notify_loaded=None):
+        return reload(simulate, lambda: (*loader()[:2], "deixis"), notify_loaded)
+
+    if reload is not None:
+        mujoco.viewer._reload = reload_named
     try:
-        handle = mujoco.viewer.launch_passive(model, data, **kwargs)
+        handle = mujoco.viewer.launch_passive(framing_model(model, data, target), data, **kwargs)
     finally:
-        mujoco.MjvCamera = make
-    with handle.lock():  # a viewer that made its camera otherwise is aimed now
+        if reload is not None:
+            mujoco.viewer._reload = reload
+    with handle.lock():
         _aim(handle.cam, model, data, target)
     return handle
 
@@ -170,13 +229,13 @@ def run_window(session: LiveSession | ClipPlayback, realtime: bool = True, secon
     """
     import mujoco
 
-    from deixis.body import humanoid
-    from deixis.outputs.render import add_pointing_ray, add_sphere
+    from deixis.outputs.render import add_pointing_ray
 
     check_display()
-    model = humanoid().model
+    model = viewer_model()
     data = mujoco.MjData(model)
     data.qpos[:] = session.qpos
+    show_target(model, data, None if session.target is None else np.array(session.target, float))
     mujoco.mj_forward(model, data)
     before = set(threading.enumerate())
     try:
@@ -202,8 +261,9 @@ def run_window(session: LiveSession | ClipPlayback, realtime: bool = True, secon
             with handle.lock():
                 data.qpos[:] = qpos
                 data.qvel[:] = 0.0
-                mujoco.mj_forward(model, data)
                 target = None if session.target is None else np.array(session.target, float)
+                show_target(model, data, target)
+                mujoco.mj_forward(model, data)
                 framed = None if session.view_target is None else np.array(session.view_target, float)
                 if summary["frames"] == 0 or (framed is not None and (aimed_at is None
                                                                        or not np.allclose(framed, aimed_at))):
@@ -211,10 +271,8 @@ def run_window(session: LiveSession | ClipPlayback, realtime: bool = True, secon
                     aimed_at = framed
                 scene = handle.user_scn
                 scene.ngeom = 0
-                if target is not None:
-                    add_sphere(scene, target)
-                    if session.hand is not None:
-                        add_pointing_ray(scene, data, session.hand, target, session.rule)
+                if target is not None and session.hand is not None:
+                    add_pointing_ray(scene, data, session.hand, target, session.rule)
                 progress = _progress(session, model, data)
             if realtime and summary["frames"] > 0:
                 progress["status"] += "\n" + pacer.status()
