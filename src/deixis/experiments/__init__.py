@@ -56,6 +56,9 @@ class TrainConfig:
     eval_episodes: int = 16         # deterministic evaluation at the end of training
     eval_every: int = 0             # also every this many iterations (0 = only at the end)
     eval_split: str = "val"         # the held-out selection the periodic check looks at (val360 over the whole space)
+    # Start from a trained policy (a path or a bundled name): its actor and observation statistics, new
+    # observations at weight 0 (deixis.training.warm_start); None = from scratch.
+    init_policy: str | None = None
 
     # Valid values (deixis.ranges) of the whole-number fields.
     RANGES: ClassVar[dict[str, Range]] = {

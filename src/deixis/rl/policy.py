@@ -188,6 +188,11 @@ def default_policy_name() -> str:
     return max(names, key=heldout_r_max)
 
 
+def policy_path(path: str | Path) -> Path:
+    """The file that a policy path or bundled name refers to (a clear error when there is none)."""
+    return _resolve(path)
+
+
 def _resolve(path: str | Path) -> Path:
     p = Path(path)
     if p.is_file():

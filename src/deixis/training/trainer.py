@@ -213,7 +213,9 @@ class Trainer:
         from deixis.sim.reference import clip_target
 
         targets = [clip_target(c) for c in self.clips]
-        return [[round(float(v), 6) for v in t] for t in targets if t is not None]
+        own = [[round(float(v), 6) for v in t] for t in targets if t is not None]
+        inherited = self.record.get("init_policy", {}).get("train_targets", [])  # the starting policy's
+        return own + [t for t in inherited if t not in own]
 
     def resume(self) -> None:
         state = load_checkpoint(self.out / CHECKPOINT_FILE)
@@ -273,6 +275,10 @@ class Trainer:
             self.resume()
         elif (self.out / CHECKPOINT_FILE).exists():
             raise DeixisError(f"{self.out} already holds a run; use --resume to continue it or choose another --out")
+        elif t.init_policy:  # a resumed run has it in its checkpoint
+            from deixis.training.warm_start import warm_start
+
+            self.record = {**self.record, "init_policy": warm_start(self.ppo, self.env.layout, t.init_policy)}
         write_text_atomic(self.out / "experiment.json", json.dumps(self.exp.to_dict(), indent=2))
         writer = self._writer()
         bar = tqdm(total=t.iterations, initial=self.counters.iteration, disable=not self.progress,

@@ -1,0 +1,88 @@
+"""train.init_policy: a run starts from a trained policy, acting exactly as it did; an observation the policy did
+not have comes in at weight 0; the policy's training targets stay training targets; mismatches are refused."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from deixis.errors import DeixisError
+from deixis.experiments import Experiment
+from deixis.rl.policy import load_policy
+from deixis.training.trainer import Trainer, reference_clips
+from deixis.training.warm_start import column_map, warm_start
+
+
+def tiny(**sim):
+    d = {"name": "tiny-amp", "data": {"source": "demo"}, "sim": {"mode": "amp", **sim},
+         "ppo": {"actor_hidden": [32], "critic_hidden": [32], "epochs": 2, "minibatch_size": 128},
+         "amp": {"hidden": [32], "batch_size": 64, "steps_per_iteration": 2, "replay_size": 1000},
+         "train": {"num_envs": 4, "steps_per_iteration": 16, "total_samples": 128, "checkpoint_every": 2,
+                   "eval_episodes": 2}}
+    return Experiment.from_dict(d)
+
+
+WITHDRAWING = {"observation": {"observe_withdrawal": True},
+               "episode": {"withdraw_fraction": 0.5, "withdraw_after_s": [0.3, 0.6]}}
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """A policy trained a few iterations without the withdrawal cue, with statistics that are not the defaults."""
+    out = tmp_path_factory.mktemp("base")
+    exp = tiny()
+    trainer = Trainer(exp, out, clips=reference_clips(exp.data), progress=False, tensorboard=False)
+    trainer.train()
+    return out / "policy.pt"
+
+
+def test_a_warm_started_run_acts_as_its_policy_did_with_the_new_cue_at_weight_zero(trained, tmp_path):
+    exp = tiny(**WITHDRAWING)
+    exp = dataclasses.replace(exp, train=dataclasses.replace(exp.train, init_policy=str(trained)))
+    trainer = Trainer(exp, tmp_path / "warm", clips=reference_clips(exp.data), progress=False, tensorboard=False)
+    source = load_policy(trained)
+    record = warm_start(trainer.ppo, trainer.env.layout, str(trained))
+    bit = trainer.env.layout["target_present"]
+    assert bit.stop == source.obs_size + 1  # the new cue is appended
+    obs, _ = trainer.env.reset(seed=3)
+    obs = obs.astype(np.float64)
+    for present in (1.0, 0.0):  # whatever the cue says, the first iteration acts as the policy did
+        obs[:, bit] = present
+        with torch.no_grad():
+            new = trainer.ppo.actor(torch.as_tensor(trainer.ppo.obs_normalizer.normalize(obs))).numpy()
+        np.testing.assert_allclose(new, source.act(obs[:, :bit.start]), atol=1e-6)
+    assert trainer.ppo.actor.mean_net[0].weight[:, bit.start].abs().max() == 0
+    assert np.abs(source.act(obs[:, :bit.start])).max() > 1e-3  # a policy that moves, so the check can fail
+    np.testing.assert_array_equal(trainer.ppo.obs_normalizer.mean[:bit.start], source.normalizer.mean)
+    assert (trainer.ppo.obs_normalizer.mean[bit], trainer.ppo.obs_normalizer.var[bit]) == (0.0, 1.0)
+    assert record["samples"] == source.meta["samples"] == 128
+    assert len(record["sha256"]) == 64 and record["experiment"] == "tiny-amp"
+
+
+def test_the_run_records_where_it_started_and_keeps_the_policys_training_targets(trained, tmp_path):
+    exp = tiny(**WITHDRAWING)
+    exp = dataclasses.replace(exp, train=dataclasses.replace(exp.train, init_policy=str(trained)))
+    trainer = Trainer(exp, tmp_path / "warm", clips=reference_clips(exp.data), progress=False, tensorboard=False)
+    trainer.train()
+    warm = load_policy(tmp_path / "warm" / "policy.pt")
+    assert warm.meta["training"]["init_policy"]["policy"] == str(trained)
+    inherited = load_policy(trained).meta["train_targets"]
+    assert inherited and all(t in warm.meta["train_targets"] for t in inherited)
+    # resuming keeps it (the checkpoint holds the record), and does not load the policy again
+    more = dataclasses.replace(exp, train=dataclasses.replace(exp.train, total_samples=192))
+    again = Trainer(more, tmp_path / "warm", clips=reference_clips(exp.data), progress=False, tensorboard=False)
+    again.train(resume=True)
+    assert again.record["init_policy"]["sha256"] == warm.meta["training"]["init_policy"]["sha256"]
+
+
+def test_a_policy_that_observes_what_the_experiment_does_not_is_refused(trained, tmp_path):
+    with pytest.raises(DeixisError, match="observes 'target_present', which this experiment does not"):
+        column_map({"state": [0, 10], "target_present": [10, 11]}, {"state": slice(0, 10)}, "here")
+    with pytest.raises(DeixisError, match="'state' is 10 wide, this experiment's 12"):
+        column_map({"state": [0, 10]}, {"state": slice(0, 12)}, "here")
+    wider = Experiment.from_dict({**tiny(**WITHDRAWING).to_dict(), "ppo": {**tiny().to_dict()["ppo"],
+                                                                         "actor_hidden": [16]}})
+    trainer = Trainer(wider, tmp_path / "w", clips=reference_clips(wider.data), progress=False, tensorboard=False)
+    with pytest.raises(DeixisError, match=r"its network \(32 ELU, 28 actions\) is not this experiment's \(16 ELU"):
+        warm_start(trainer.ppo, trainer.env.layout, str(trained))
