@@ -311,3 +311,19 @@ def test_pacer_advances_by_the_wall_clock_and_says_when_it_lags():
         now[0] = 10 + k / 5  # 5 frames/s: 6 steps a frame, in real time
         steady.advance()
     assert steady.steps == 39 * 6 and steady.status() == "5.0 frames/s, motion in real time"
+
+
+def test_the_viewers_target_sphere_moves_with_the_target_and_waits_out_of_sight_without_one():
+    model = viewer.viewer_model()
+    data = mujoco.MjData(model)
+    sphere = model.geom(viewer.VIEW_TARGET).id
+    viewer.show_target(model, data, None)
+    mujoco.mj_forward(model, data)
+    far = model.vis.map.zfar * model.stat.extent
+    assert np.linalg.norm(data.geom_xpos[sphere]) > far  # beyond the far clip plane, and so is its reflection
+    viewer.show_target(model, data, np.array([1.0, -0.5, 1.2]))
+    mujoco.mj_forward(model, data)
+    np.testing.assert_allclose(data.geom_xpos[sphere], [1.0, -0.5, 1.2])
+    # the humanoid is the same: its bodies keep their ids and the rest pose its kinematics
+    h = humanoid()
+    assert [model.body(i).name for i in range(h.model.nbody)] == [h.model.body(i).name for i in range(h.model.nbody)]
