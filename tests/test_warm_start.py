@@ -57,6 +57,12 @@ def test_a_warm_started_run_acts_as_its_policy_did_with_the_new_cue_at_weight_ze
     np.testing.assert_array_equal(trainer.ppo.obs_normalizer.mean[:bit.start], source.normalizer.mean)
     assert (trainer.ppo.obs_normalizer.mean[bit], trainer.ppo.obs_normalizer.var[bit]) == (0.0, 1.0)
     assert record["samples"] == source.meta["samples"] == 128
+    # a fixed action std is the experiment's setting, not the policy's
+    wider = dataclasses.replace(exp, ppo=dataclasses.replace(exp.ppo, init_std=0.1))
+    noisy = Trainer(wider, tmp_path / "noisy", clips=reference_clips(exp.data), progress=False, tensorboard=False)
+    warm_start(noisy.ppo, noisy.env.layout, str(trained))
+    assert torch.allclose(noisy.ppo.actor.log_std.exp(), torch.full((28,), 0.1))
+    assert torch.allclose(trainer.ppo.actor.log_std, source.actor.log_std)
     assert len(record["sha256"]) == 64 and record["experiment"] == "tiny-amp"
 
 

@@ -1,4 +1,5 @@
-"""A run that starts from a trained policy (``train.init_policy``): its actor and observation statistics, with
+"""A run that starts from a trained policy (``train.init_policy``): its actor (its action std too where the std is
+learnt; a fixed one is the experiment's ``ppo.init_std``) and observation statistics, with
 what the new experiment observes and the policy did not (a new observation, such as the target's withdrawal)
 coming in at zero weight, so that the first iteration acts exactly as the policy did.
 
@@ -55,7 +56,9 @@ def warm_start(ppo, layout: dict[str, slice], source: str) -> dict[str, Any]:
     first = "mean_net.0.weight"
     weights = torch.zeros_like(actor[first])  # a feature the policy did not see starts at weight 0
     weights[:, torch.as_tensor(new_cols)] = state[first][:, torch.as_tensor(old_cols)]
-    ppo.actor.load_state_dict({**state, first: weights})
+    # A fixed action std is a setting of the experiment (ppo.init_std), not something the policy learnt.
+    log_std = state["log_std"] if ppo.config.learn_std else actor["log_std"]
+    ppo.actor.load_state_dict({**state, first: weights, "log_std": log_std})
     norm = ppo.obs_normalizer
     mean, var = np.zeros(norm.size), np.ones(norm.size)
     mean[new_cols], var[new_cols] = policy.normalizer.mean[old_cols], policy.normalizer.var[old_cols]
