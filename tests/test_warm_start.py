@@ -92,3 +92,12 @@ def test_a_policy_that_observes_what_the_experiment_does_not_is_refused(trained,
     trainer = Trainer(wider, tmp_path / "w", clips=reference_clips(wider.data), progress=False, tensorboard=False)
     with pytest.raises(DeixisError, match=r"its network \(32 ELU, 28 actions\) is not this experiment's \(16 ELU"):
         warm_start(trainer.ppo, trainer.env.layout, str(trained))
+
+
+def test_a_missing_starting_policy_stops_the_run_before_its_folder_exists(tmp_path):
+    exp = tiny(**WITHDRAWING)
+    exp = dataclasses.replace(exp, train=dataclasses.replace(exp.train, init_policy=str(tmp_path / "none.pt")))
+    trainer = Trainer(exp, tmp_path / "run", clips=reference_clips(exp.data), progress=False, tensorboard=False)
+    with pytest.raises(DeixisError, match="no such policy file"):
+        trainer.train()
+    assert not (tmp_path / "run").exists()

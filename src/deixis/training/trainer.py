@@ -270,15 +270,15 @@ class Trainer:
         from tqdm import tqdm
 
         t = self.exp.train
-        self.out.mkdir(parents=True, exist_ok=True)
         if resume:
             self.resume()
         elif (self.out / CHECKPOINT_FILE).exists():
             raise DeixisError(f"{self.out} already holds a run; use --resume to continue it or choose another --out")
-        elif t.init_policy:  # a resumed run has it in its checkpoint
+        elif t.init_policy:  # a resumed run has it in its checkpoint; a bad one stops before the folder exists
             from deixis.training.warm_start import warm_start
 
             self.record = {**self.record, "init_policy": warm_start(self.ppo, self.env.layout, t.init_policy)}
+        self.out.mkdir(parents=True, exist_ok=True)
         write_text_atomic(self.out / "experiment.json", json.dumps(self.exp.to_dict(), indent=2))
         writer = self._writer()
         bar = tqdm(total=t.iterations, initial=self.counters.iteration, disable=not self.progress,
