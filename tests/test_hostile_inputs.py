@@ -547,6 +547,18 @@ def _wait_for(condition, procs, seconds: float = 120) -> bool:
     return False
 
 
+def _written(folder: Path, pattern: str) -> bool:
+    """Whether a file matching ``pattern`` in ``folder`` has bytes in it. A temporary file can be renamed between
+    the listing and its stat (the writer is running), so one that is gone counts as not written."""
+    for path in folder.glob(pattern):
+        try:
+            if path.stat().st_size:
+                return True
+        except FileNotFoundError:
+            continue
+    return False
+
+
 def _temporaries(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
 
@@ -592,7 +604,7 @@ def test_ctrl_c_while_a_sweep_writes_leaves_the_earlier_sweep_whole(tmp_path, ca
     before = tree(tmp_path / "sw")
     proc = _deixis("sweep", "amp-fr", *grid, start_new_session=True)
     # sweep.json's temporary is written before the figure is drawn: Ctrl-C then falls between the two files.
-    hit = _interrupt_when(proc, lambda: any(p.stat().st_size for p in (tmp_path / "sw").glob(".sweep.*.json")))
+    hit = _interrupt_when(proc, lambda: _written(tmp_path / "sw", ".sweep.*.json"))
     _, err = proc.communicate(timeout=120)
     assert hit, err
     assert proc.returncode == 130 and err == "deixis: interrupted\n", err
@@ -610,8 +622,7 @@ def test_ctrl_c_while_generate_replaces_a_folder_keeps_every_earlier_file(tmp_pa
     before = tree(out)
     proc = _deixis("generate", "--targets", csv, "--out", out, "--policy", "dm32", "--duration", "0.5", "--format",
                    "bvh", "--force", start_new_session=True)
-    hit = _interrupt_when(proc, lambda: any(p.stat().st_size for p in out.glob("..m*.bvh")) or
-                          any(p.stat().st_size for p in out.glob(".m*.bvh")))
+    hit = _interrupt_when(proc, lambda: _written(out, "..m*.bvh") or _written(out, ".m*.bvh"))
     _, err = proc.communicate(timeout=120)
     assert hit, err
     if proc.returncode == 0:  # Ctrl-C came during the moves, which it waits for: the whole new set is there
