@@ -1,0 +1,49 @@
+"""The spread over seeds of a recipe's held-out numbers: reads ``deixis evaluate`` result folders (one per seed, the
+same command for each) and prints, per recipe, each metric's mean, sd and Student-t 95% interval over the
+seeds (``evaluation.protocol.seed_stats``), and writes JSON.
+
+    .venv/bin/python benchmarks/seed_spread.py dm4=EVAL_SEED0,EVAL_SEED1,EVAL_SEED2 [dm16=...] [--out FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+METRICS = ("r_max", "r_mean", "jerk_r", "imitation_error_m", "fall_rate")
+
+
+def main() -> None:
+    from deixis.evaluation.protocol import seed_stats
+    from deixis.fileio import write_text_atomic
+    from deixis.provenance import environment_record
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("recipes", nargs="+", metavar="NAME=DIR,DIR,...")
+    parser.add_argument("--out", default=str(ROOT / "benchmarks/results/seed_spread.json"))
+    args = parser.parse_args()
+    out = {}
+    print("| recipe | seeds | " + " | ".join(f"{m}: mean ± sd [CI95]" for m in METRICS) + " |")
+    print("|---|---|" + "---|" * len(METRICS))
+    for item in args.recipes:
+        name, _, folders = item.partition("=")
+        per_seed = []
+        for folder in folders.split(","):
+            results = json.loads((Path(folder) / "results.json").read_text())["results"]
+            row = next(v for k, v in results.items() if k != "ground truth")
+            per_seed.append({m: row[m]["mean"] for m in METRICS} | {"folder": folder, "split": "test"})
+        stats = {m: seed_stats([s[m] for s in per_seed]) for m in METRICS}
+        out[name] = {"seeds": per_seed, "over_seeds": stats}
+        cells = []
+        for m in METRICS:
+            s = stats[m]
+            ci = "" if s["ci95"] is None else f" [{s['ci95'][0]:.3g}, {s['ci95'][1]:.3g}]"
+            cells.append(f"{s['mean']:.3g} ± {s['sd']:.2g}{ci}")
+        print(f"| `{name}` | {len(per_seed)} | " + " | ".join(cells) + " |")
+    write_text_atomic(args.out, json.dumps({"recipes": out, "environment": environment_record()}, indent=2))
+
+
+if __name__ == "__main__":
+    main()
