@@ -12,19 +12,16 @@ from deixis.experiments import Experiment
 from deixis.rl.policy import load_policy
 from deixis.training.trainer import Trainer, reference_clips
 from deixis.training.warm_start import column_map, warm_start
+from test_rl_trainer import tiny as tiny_experiment
 
 
-def tiny(**sim):
-    d = {"name": "tiny-amp", "data": {"source": "demo"}, "sim": {"mode": "amp", **sim},
-         "ppo": {"actor_hidden": [32], "critic_hidden": [32], "epochs": 2, "minibatch_size": 128},
-         "amp": {"hidden": [32], "batch_size": 64, "steps_per_iteration": 2, "replay_size": 1000},
-         "train": {"num_envs": 4, "steps_per_iteration": 16, "total_samples": 128, "checkpoint_every": 2,
-                   "eval_episodes": 2}}
-    return Experiment.from_dict(d)
+WITHDRAWING = {"observe_withdrawal": True, "withdraw_fraction": 0.5, "withdraw_after_s": (0.3, 0.6)}
 
 
-WITHDRAWING = {"observation": {"observe_withdrawal": True},
-               "episode": {"withdraw_fraction": 0.5, "withdraw_after_s": [0.3, 0.6]}}
+def tiny(withdrawing: bool = False) -> Experiment:
+    """The trainer tests' tiny AMP experiment (128 samples), with the withdrawal cue where asked."""
+    exp = tiny_experiment("amp", iterations=2)
+    return dataclasses.replace(exp, sim=exp.sim.with_updates(**WITHDRAWING)) if withdrawing else exp
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +35,7 @@ def trained(tmp_path_factory):
 
 
 def test_a_warm_started_run_acts_as_its_policy_did_with_the_new_cue_at_weight_zero(trained, tmp_path):
-    exp = tiny(**WITHDRAWING)
+    exp = tiny(withdrawing=True)
     exp = dataclasses.replace(exp, train=dataclasses.replace(exp.train, init_policy=str(trained)))
     trainer = Trainer(exp, tmp_path / "warm", clips=reference_clips(exp.data), progress=False, tensorboard=False)
     source = load_policy(trained)
@@ -67,7 +64,7 @@ def test_a_warm_started_run_acts_as_its_policy_did_with_the_new_cue_at_weight_ze
 
 
 def test_the_run_records_where_it_started_and_keeps_the_policys_training_targets(trained, tmp_path):
-    exp = tiny(**WITHDRAWING)
+    exp = tiny(withdrawing=True)
     exp = dataclasses.replace(exp, train=dataclasses.replace(exp.train, init_policy=str(trained)))
     trainer = Trainer(exp, tmp_path / "warm", clips=reference_clips(exp.data), progress=False, tensorboard=False)
     trainer.train()
@@ -87,7 +84,7 @@ def test_a_policy_that_observes_what_the_experiment_does_not_is_refused(trained,
         column_map({"state": [0, 10], "target_present": [10, 11]}, {"state": slice(0, 10)}, "here")
     with pytest.raises(DeixisError, match="'state' is 10 wide, this experiment's 12"):
         column_map({"state": [0, 10]}, {"state": slice(0, 12)}, "here")
-    wider = Experiment.from_dict({**tiny(**WITHDRAWING).to_dict(), "ppo": {**tiny().to_dict()["ppo"],
+    wider = Experiment.from_dict({**tiny(withdrawing=True).to_dict(), "ppo": {**tiny().to_dict()["ppo"],
                                                                          "actor_hidden": [16]}})
     trainer = Trainer(wider, tmp_path / "w", clips=reference_clips(wider.data), progress=False, tensorboard=False)
     with pytest.raises(DeixisError, match=r"its network \(32 ELU, 28 actions\) is not this experiment's \(16 ELU"):
@@ -95,7 +92,7 @@ def test_a_policy_that_observes_what_the_experiment_does_not_is_refused(trained,
 
 
 def test_a_missing_starting_policy_stops_the_run_before_its_folder_exists(tmp_path):
-    exp = tiny(**WITHDRAWING)
+    exp = tiny(withdrawing=True)
     exp = dataclasses.replace(exp, train=dataclasses.replace(exp.train, init_policy=str(tmp_path / "none.pt")))
     trainer = Trainer(exp, tmp_path / "run", clips=reference_clips(exp.data), progress=False, tensorboard=False)
     with pytest.raises(DeixisError, match="no such policy file"):

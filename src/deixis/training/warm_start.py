@@ -42,18 +42,18 @@ def warm_start(ppo, layout: dict[str, slice], source: str) -> dict[str, Any]:
     """Load policy ``source`` (a path or a bundled name) into ``ppo``'s actor and observation normaliser (in place).
     Returns what the run's record keeps: the policy's name, file hash, samples and training targets."""
     where = f"train.init_policy {source}"
+    first = "mean_net.0.weight"  # the layer that reads the observation: its width may differ
     policy = load_policy(source)
     state = policy.actor.state_dict()
     actor = ppo.actor.state_dict()
-    shapes = {k: tuple(v.shape) for k, v in state.items() if k != "mean_net.0.weight"}
-    if shapes != {k: tuple(v.shape) for k, v in actor.items() if k != "mean_net.0.weight"}:
+    shapes = {k: tuple(v.shape) for k, v in state.items() if k != first}
+    if shapes != {k: tuple(v.shape) for k, v in actor.items() if k != first}:
         raise DeixisError(f"{where}: its network ({_layers(policy.actor)}) is not this experiment's "
                           f"({_layers(ppo.actor)}); set ppo.actor_hidden and ppo.activation to the policy's")
     if [type(m) for m in policy.actor.mean_net] != [type(m) for m in ppo.actor.mean_net]:
         raise DeixisError(f"{where}: its activation ({_layers(policy.actor)}) is not this experiment's "
                           f"({_layers(ppo.actor)}); set ppo.activation to the policy's")
     old_cols, new_cols = column_map(policy.meta["obs_layout"], layout, where)
-    first = "mean_net.0.weight"
     weights = torch.zeros_like(actor[first])  # a feature the policy did not see starts at weight 0
     weights[:, torch.as_tensor(new_cols)] = state[first][:, torch.as_tensor(old_cols)]
     # A fixed action std is a setting of the experiment (ppo.init_std), not something the policy learnt.
