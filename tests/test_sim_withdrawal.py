@@ -16,17 +16,18 @@ def test_the_observation_says_whether_the_target_stands():
     env = PointingVecEnv(2, None, SimConfig().with_updates(**WITHDRAWING), autoreset=False)
     obs, _ = env.reset(seed=0, options={"init": "rest", "target": [2.0, -0.9, 1.45], "hand": "right",
                                         "withdraw": [0.5, np.inf]})
-    bit = env.layout["target_present"]
-    assert bit.stop == obs.shape[1] and obs[:, bit].ravel().tolist() == [1.0, 1.0]
+    bit = env.layout["target_withdrawn"]
+    assert bit.stop == obs.shape[1] and obs[:, bit].ravel().tolist() == [0.0, 0.0]
     seen = []
     for _ in range(30):
         obs, _, _, _, info = env.step(np.zeros((2, 28)))
         seen.append(obs[:, bit].ravel())
     seen = np.array(seen)
-    assert seen[:, 1].min() == 1.0 and seen[:, 0].sum() == 14  # 0.5 s at 30 Hz: steps 1..14 still see it
+    assert seen[:, 1].max() == 0.0 and (seen[:, 0] == 0).sum() == 14  # 0.5 s at 30 Hz: steps 1..14 still see it
+    assert seen[14:, 0].min() == 1.0  # and from the withdrawal on the cue stays
     assert info["target_present"].tolist() == [False, True]
     obs = env.withdraw([1])
-    assert obs[:, bit].ravel().tolist() == [0.0, 0.0]
+    assert obs[:, bit].ravel().tolist() == [1.0, 1.0]
     env.set_goal([1.0, 1.0, 1.2], ids=[1])  # a new target stands until it is withdrawn
     assert env.target_present().tolist() == [False, True]
 
@@ -116,10 +117,10 @@ class ApexThenRest:
         actions = ActionMap(SimConfig.from_dict(self.sim_config).physics.action_widen)
         apex = ApexSolver().solve(np.asarray(target, float), hand, 0.6, 0.0, np.random.default_rng(0)).joints
         self.apex, self.rest = actions.to_actions(apex), actions.to_actions(humanoid().rest_pose())
-        self.bit = PointingVecEnv(1, None, self.sim_config).layout["target_present"]
+        self.bit = PointingVecEnv(1, None, self.sim_config).layout["target_withdrawn"]
 
     def act(self, obs, deterministic=True):
-        present = obs[:, self.bit] > 0.5
+        present = obs[:, self.bit] < 0.5
         return np.where(present, self.apex[None], self.rest[None]).astype(np.float32)
 
 

@@ -40,12 +40,12 @@ def test_a_warm_started_run_acts_as_its_policy_did_with_the_new_cue_at_weight_ze
     trainer = Trainer(exp, tmp_path / "warm", clips=reference_clips(exp.data), progress=False, tensorboard=False)
     source = load_policy(trained)
     record = warm_start(trainer.ppo, trainer.env.layout, str(trained))
-    bit = trainer.env.layout["target_present"]
+    bit = trainer.env.layout["target_withdrawn"]
     assert bit.stop == source.obs_size + 1  # the new cue is appended
     obs, _ = trainer.env.reset(seed=3)
     obs = obs.astype(np.float64)
-    for present in (1.0, 0.0):  # whatever the cue says, the first iteration acts as the policy did
-        obs[:, bit] = present
+    for withdrawn in (0.0, 1.0):  # whatever the cue says, the first iteration acts as the policy did
+        obs[:, bit] = withdrawn
         with torch.no_grad():
             new = trainer.ppo.actor(torch.as_tensor(trainer.ppo.obs_normalizer.normalize(obs))).numpy()
         np.testing.assert_allclose(new, source.act(obs[:, :bit.start]), atol=1e-6)
@@ -61,6 +61,25 @@ def test_a_warm_started_run_acts_as_its_policy_did_with_the_new_cue_at_weight_ze
     assert torch.allclose(noisy.ppo.actor.log_std.exp(), torch.full((28,), 0.1))
     assert torch.allclose(trainer.ppo.actor.log_std, source.actor.log_std)
     assert len(record["sha256"]) == 64 and record["experiment"] == "tiny-amp"
+
+
+def test_the_cue_weights_learn_from_the_withdrawn_states_and_leave_the_standing_ones_alone(trained, tmp_path):
+    """The cue reads 1 after the withdrawal: the states where the policy must change are the ones whose gradient
+    reaches the cue's weights, and a standing target's states (cue 0) cannot move them (design D31)."""
+    exp = tiny(withdrawing=True)
+    trainer = Trainer(exp, tmp_path / "warm", clips=reference_clips(exp.data), progress=False, tensorboard=False)
+    warm_start(trainer.ppo, trainer.env.layout, str(trained))
+    bit = trainer.env.layout["target_withdrawn"]
+    obs, _ = trainer.env.reset(seed=3)
+    first = trainer.ppo.actor.mean_net[0].weight
+    grads = {}
+    for withdrawn in (0.0, 1.0):
+        obs = obs.astype(np.float64)
+        obs[:, bit] = withdrawn
+        trainer.ppo.actor.zero_grad()
+        trainer.ppo.actor(torch.as_tensor(trainer.ppo.obs_normalizer.normalize(obs))).square().sum().backward()
+        grads[withdrawn] = first.grad[:, bit.start].abs().max().item()
+    assert grads[0.0] == 0.0 and grads[1.0] > 1e-4
 
 
 def test_the_run_records_where_it_started_and_keeps_the_policys_training_targets(trained, tmp_path):

@@ -251,7 +251,7 @@ class ObservationConfig(_Section):
 
     # The aim: the pointing ray's unit direction and tip -> target's, in the heading frame (6 numbers; D25).
     observe_aim: bool = False
-    # 1 while the target stands, 0 once it is withdrawn (1 number; D31).
+    # 0 while the target stands, 1 once it is withdrawn (1 number; D31).
     observe_withdrawal: bool = False
 
     FLAGS: ClassVar[tuple[str, ...]] = ("observe_aim", "observe_withdrawal")

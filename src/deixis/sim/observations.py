@@ -8,8 +8,10 @@ Layout of one observation (``observation_layout`` gives the slices):
   4 numbers each, zeros in empty slots | aim (``SimConfig.observation.observe_aim`` only, 6): the unit direction of the
   pointing ray (origin -> tip under the pointing rule) and the unit direction tip -> target, both in the
   heading frame; their angle is the pointing angle that the reward scores | withdrawal
-  (``SimConfig.observation.observe_withdrawal`` only, 1): 1 while the target stands, 0 once it is withdrawn (the cue to
-  retract).
+  (``SimConfig.observation.observe_withdrawal`` only, 1): 0 while the target stands, 1 once it is withdrawn (the cue to
+  retract). It is 1 where the behaviour must change, not 0: a first-layer weight learns only from states where
+  its input is non-zero, and a cue that read 0 after the withdrawal gave a warm-started policy no gradient toward
+  retracting (design D31).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ def observation_dim(with_phase: bool, context_objects: int = 0, aim: bool = Fals
 def observation_layout(with_phase: bool, context_objects: int = 0, aim: bool = False,
                        withdrawal: bool = False) -> dict[str, slice]:
     """Named slices of the observation vector (``context`` only when there are context objects, ``aim`` and
-    ``target_present`` only when asked for)."""
+    ``target_withdrawn`` only when asked for)."""
     sizes = [("root_height", 1), ("body_pos", 3 * (N_BODIES - 1)), ("body_rot", 6 * N_BODIES),
              ("body_linvel", 3 * N_BODIES), ("body_angvel", 3 * N_BODIES)]
     if with_phase:
@@ -45,7 +47,7 @@ def observation_layout(with_phase: bool, context_objects: int = 0, aim: bool = F
     if aim:
         sizes.append(("aim", AIM_DIM))
     if withdrawal:
-        sizes.append(("target_present", 1))
+        sizes.append(("target_withdrawn", 1))
     out, start = {}, 0
     for name, size in sizes:
         out[name] = slice(start, start + size)
