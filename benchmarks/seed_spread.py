@@ -1,6 +1,8 @@
 """The spread over seeds of a recipe's held-out numbers: reads ``deixis evaluate`` result folders (one per seed, the
 same command for each) and prints, per recipe, each metric's mean, sd and Student-t 95% interval over the
-seeds (``evaluation.protocol.seed_stats``), and writes JSON.
+seeds (``evaluation.protocol.seed_stats``), and writes JSON: the whole record to ``--out``, and the spread of
+each recipe to the package's ``policies/seed_spread.json``, which ``deixis info`` reads beside the bundled policy
+(the first folder of a recipe is the bundled seed's evaluation).
 
     .venv/bin/python benchmarks/seed_spread.py dm4=EVAL_SEED0,EVAL_SEED1,EVAL_SEED2 [dm16=...] [--out FILE]
 """
@@ -12,6 +14,7 @@ import json
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+BUNDLED = ROOT / "src/deixis/policies/seed_spread.json"
 METRICS = ("r_max", "r_mean", "jerk_r", "imitation_error_m", "fall_rate")
 
 
@@ -23,6 +26,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("recipes", nargs="+", metavar="NAME=DIR,DIR,...")
     parser.add_argument("--out", default=str(ROOT / "benchmarks/results/seed_spread.json"))
+    parser.add_argument("--bundled", default=str(BUNDLED), help="the package's copy that deixis info reads")
     args = parser.parse_args()
     out = {}
     print("| recipe | seeds | " + " | ".join(f"{m}: mean ± sd [CI95]" for m in METRICS) + " |")
@@ -33,7 +37,9 @@ def main() -> None:
         for folder in folders.split(","):
             results = json.loads((Path(folder) / "results.json").read_text())["results"]
             row = next(v for k, v in results.items() if k != "ground truth")
-            per_seed.append({m: row[m]["mean"] for m in METRICS} | {"folder": folder, "split": "test"})
+            # the folder's name only: a path of this machine means nothing in the repository
+            per_seed.append({m: row[m]["mean"] for m in METRICS} | {"evaluation": Path(folder).name,
+                                                                     "split": results_split(folder)})
         stats = {m: seed_stats([s[m] for s in per_seed]) for m in METRICS}
         out[name] = {"seeds": per_seed, "over_seeds": stats}
         cells = []
@@ -43,6 +49,19 @@ def main() -> None:
             cells.append(f"{s['mean']:.3g} ± {s['sd']:.2g}{ci}")
         print(f"| `{name}` | {len(per_seed)} | " + " | ".join(cells) + " |")
     write_text_atomic(args.out, json.dumps({"recipes": out, "environment": environment_record()}, indent=2))
+    bundled = json.loads(Path(args.bundled).read_text()) if Path(args.bundled).is_file() else {}
+    for name, record in out.items():
+        bundled[name] = {"seeds": len(record["seeds"]), "split": record["seeds"][0]["split"],
+                         "bundled_seed": {m: record["seeds"][0][m] for m in METRICS},
+                         "over_seeds": {m: {k: record["over_seeds"][m][k] for k in ("mean", "sd", "ci95", "n")}
+                                        for m in METRICS},
+                         "how": "deixis train NAME --seeds 1-2 at the bundled policy's samples; deixis evaluate "
+                                "each on the test split; benchmarks/seed_spread.py"}
+    write_text_atomic(args.bundled, json.dumps(dict(sorted(bundled.items())), indent=1) + "\n")
+
+
+def results_split(folder: str) -> str:
+    return json.loads((Path(folder) / "results.json").read_text()).get("selection", "test")
 
 
 if __name__ == "__main__":

@@ -127,3 +127,20 @@ def test_convert_to_bvh_and_back(tmp_path, capsys):
     wrist = humanoid().body("right_wrist")
     err_m = np.linalg.norm(back.fk().body_pos[:, wrist] - clip.fk().body_pos[:, wrist], axis=-1)
     assert err_m.max() < 0.03
+
+
+def test_info_of_a_bundled_policy_gives_its_recipes_spread_over_seeds(capsys):
+    """The shipped spread (benchmarks/seed_spread.py) reaches `deixis info`; a recipe without one says so."""
+    import json
+
+    from deixis.rl.policy import bundled_folder
+
+    spread = json.loads((bundled_folder() / "seed_spread.json").read_text())["dm4"]
+    rc, out, _ = run_cli(capsys, "info", "dm4")
+    r_max = spread["over_seeds"]["r_max"]
+    assert rc == 0 and f"{spread['seeds']} seeds of the recipe" in out
+    assert (f"r_max     {r_max['mean']:.3f} ± {r_max['sd']:.3f} [{r_max['ci95'][0]:.3f}, {r_max['ci95'][1]:.3f}]; "
+            f"this seed {spread['bundled_seed']['r_max']:.3f}") in out
+    assert r_max["n"] == spread["seeds"] >= 3 and r_max["ci95"][0] < r_max["mean"] < r_max["ci95"][1]
+    rc, out, _ = run_cli(capsys, "info", "amp-fr")
+    assert rc == 0 and "this seed only: the recipe's spread over seeds is not measured yet" in out

@@ -74,9 +74,28 @@ def take_lines(take) -> list[str]:
     return lines
 
 
-def policy_lines(policy) -> list[str]:
-    """Summary lines of a policy file: its training, the record of how it was made, and what evaluation's
-    held-out guard knows of its targets."""
+def spread_lines(name: str | None) -> list[str]:
+    """How far one seed's numbers are to be trusted: the spread of a bundled policy's recipe over seeds."""
+    from deixis.rl.policy import bundled_seed_spread
+
+    if name is None:
+        return []
+    spread = bundled_seed_spread(name)
+    if spread is None:
+        return ["  seeds      this seed only: the recipe's spread over seeds is not measured yet (its numbers are "
+                "one draw)"]
+    lines = [f"  seeds      {spread['seeds']} seeds of the recipe, same budget, {spread['split']!r} split "
+             "(mean ± sd [Student-t 95 % interval]; this file is the first seed):"]
+    for metric in ("r_max", "r_mean", "fall_rate"):
+        s, own = spread["over_seeds"][metric], spread["bundled_seed"][metric]
+        ci = "" if s["ci95"] is None else f" [{s['ci95'][0]:.3f}, {s['ci95'][1]:.3f}]"
+        lines.append(f"             {metric:<9} {s['mean']:.3f} ± {s['sd']:.3f}{ci}; this seed {own:.3f}")
+    return lines
+
+
+def policy_lines(policy, bundled: str | None = None) -> list[str]:
+    """Summary lines of a policy file: its training, the record of how it was made, what evaluation's held-out
+    guard knows of its targets, and (a bundled policy, ``bundled`` its name) its recipe's spread over seeds."""
     from deixis.pointing import RULE_RAYS, rule_label
     from deixis.sim.config import recorded
 
@@ -99,6 +118,7 @@ def policy_lines(policy) -> list[str]:
     lines.append(f"  goal       {goal}; {len(meta.get('train_targets', []))} training targets recorded")
     rule = sim.get("pointing_rule", "forearm")
     lines.append(f"  rule       {rule_label(rule)} ({RULE_RAYS[rule]}); hand {sim.get('hand', 'clip')}")
+    lines += spread_lines(bundled)
     if record is None:
         lines.append("  record     none: trained before deixis wrote training records (no command, code revision, "
                      "dataset hash or machine)")
@@ -137,7 +157,8 @@ def run(args: argparse.Namespace) -> int:
     if args.file.lower().endswith(".pt") or bundled_name(args.file) is not None and not Path(args.file).exists():
         policy = load_policy(args.file)
         print(f"{args.file}: policy ({policy.source or 'deixis policy file'})")
-        print("\n".join(policy_lines(policy)))
+        bundled = bundled_name(args.file) if not Path(args.file).exists() else None
+        print("\n".join(policy_lines(policy, bundled)))
         return 0
     obj = load(args.file)
     if isinstance(obj, MarkerTake):

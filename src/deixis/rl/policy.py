@@ -170,6 +170,15 @@ def bundled_summary_file(name: str) -> Path:
     return bundled_folder() / f"{name}.json"
 
 
+def bundled_seed_spread(name: str) -> dict | None:
+    """The spread over seeds of bundled policy ``name``'s recipe (``policies/seed_spread.json``, written by
+    ``benchmarks/seed_spread.py``), or None where only the bundled seed was trained."""
+    import json
+
+    path = bundled_folder() / "seed_spread.json"
+    return json.loads(path.read_text()).get(name) if path.is_file() else None
+
+
 def default_policy_name() -> str:
     """``DEFAULT_POLICY`` when it is bundled, else the bundled policy with the best held-out r_max in its
     training summary (``policies/<name>.json``)."""
