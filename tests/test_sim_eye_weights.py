@@ -1,5 +1,6 @@
 """Observer eye weights in training (sim.context.observer_eye_weights): the legibility reward and the observer precision
-term average the bayes observer's reading over a set of eye weights instead of the viewpoint's own alone."""
+term average the bayes observer's reading over a set of eye weights instead of the viewpoint's own alone, or take
+the worst of them (sim.context.observer_combine: min)."""
 
 import re
 
@@ -41,6 +42,16 @@ def test_the_terms_average_the_readings_at_each_weight(clips):
         np.testing.assert_allclose(both[k], (arm[k] + eye[k]) / 2, rtol=1e-12)
         # the two readings differ: the demo clips' arm and eye lines do not coincide
         assert np.abs(arm[k] - eye[k]).max() > 0.05
+
+
+def test_the_worst_reading_pays_only_what_every_observer_reads(clips):
+    arm, eye = observer_terms(clips, observer_eye_weights=[0.0]), observer_terms(clips, observer_eye_weights=[1.0])
+    worst = observer_terms(clips, observer_eye_weights=[0.0, 1.0], observer_combine="min")
+    for k in range(2):
+        np.testing.assert_array_equal(worst[k], np.minimum(arm[k], eye[k]))
+        assert (worst[k] < (arm[k] + eye[k]) / 2 - 0.01).any()  # not the mean
+    with pytest.raises(DeixisError, match="observer_combine"):
+        SimConfig().with_updates(observer_combine="median")
 
 
 @pytest.mark.parametrize("weights", [[1.5], [-0.1], ["eye"], 0.5, [True]])

@@ -31,6 +31,8 @@ MODES = ("deepmimic", "amp", "task")
 TARGET_SOURCES = ("clip", "region", "space")
 HAND_CHOICES = ("clip", "right", "left", "random", "side")
 CONTEXT_MODES = ("separation", "clutter")
+#: How legibility and observer precision combine the readings at several eye weights: their mean, or the worst.
+OBSERVER_COMBINES = ("mean", "min")
 PRECISION_RAYS = ("rule", "observer")
 BACKENDS = ("c", "warp")
 MAX_CONTEXT_OBJECTS = 16
@@ -230,15 +232,18 @@ class ContextConfig(_Section):
     context_separation_deg: tuple[float, ...] = (5.0, 10.0, 20.0, 40.0)
     context_clutter_half_size: float = 0.5
     # The bayes observer that legibility and observer precision read, from this viewpoint and averaged over
-    # these eye weights (empty: the viewpoint's own; D29).
+    # these eye weights (empty: the viewpoint's own; D29), combined by their mean or by the worst of them ("min":
+    # paid only for a gesture that every one of those observers reads right; D37).
     context_viewpoint: str = "facing"
     observer_eye_weights: tuple[float, ...] = ()
+    observer_combine: str = "mean"
 
     RANGES: ClassVar[dict[str, Range]] = {
         "context_objects": Range(0.0, float(MAX_CONTEXT_OBJECTS), integer=True),
         "context_clutter_half_size": positive()}
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {"context_mode": CONTEXT_MODES,
-                                                     "context_viewpoint": tuple(VIEWPOINTS)}
+                                                     "context_viewpoint": tuple(VIEWPOINTS),
+                                                     "observer_combine": OBSERVER_COMBINES}
     LISTS: ClassVar[dict[str, NumberList]] = {
         "context_separation_deg": NumberList("a non-empty list of angles in (0, 180) degrees", lambda v: 0 < v < 180),
         "observer_eye_weights": NumberList("a list of weights in [0, 1] (empty: the viewpoint's own)",
@@ -434,5 +439,5 @@ def _number_list(value: Any, accept, allow_empty: bool) -> tuple[float, ...] | N
 
 __all__ = ["SimConfig", "SECTIONS", "SECTION_OF", "PhysicsConfig", "EpisodeConfig", "RewardConfig", "GoalConfig",
            "ContextConfig", "ObservationConfig", "AMPSamplesConfig", "migrate", "recorded", "CONTROL_HZ",
-           "PHYSICS_SUBSTEPS", "BACKENDS", "MODES", "TARGET_SOURCES", "HAND_CHOICES", "CONTEXT_MODES",
+           "PHYSICS_SUBSTEPS", "BACKENDS", "MODES", "TARGET_SOURCES", "HAND_CHOICES", "CONTEXT_MODES", "OBSERVER_COMBINES",
            "MAX_CONTEXT_OBJECTS"]

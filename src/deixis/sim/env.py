@@ -375,12 +375,13 @@ class PointingVecEnv(VectorEnv):
             # one reading per eye weight the observer terms average over (the viewpoint's own when none given)
             readings = [rw.reading_angles(pose, self.hand, objects, cfg.context.context_viewpoint, w)
                         for w in (cfg.context.observer_eye_weights or (None,))]
+        combine = np.min if cfg.context.observer_combine == "min" else np.mean  # over the readings
         if cfg.reward.w_precision > 0:
-            precise = (np.mean([rw.precision_reward(r[:, 0], cfg.reward.precision_sd_deg) for r in readings], axis=0)
+            precise = (combine([rw.precision_reward(r[:, 0], cfg.reward.precision_sd_deg) for r in readings], axis=0)
                        if observer_precision else rw.precision_reward(angle, cfg.reward.precision_sd_deg))
             extra["reward_precision"] = precise
         if self.n_context:  # legibility among the target and the distractors (logged even at weight 0)
-            legible = np.mean([rw.legibility_from_angles(r, self.context_mask) for r in readings], axis=0)
+            legible = combine([rw.legibility_from_angles(r, self.context_mask) for r in readings], axis=0)
             extra["reward_legibility"] = legible
         if gone is not None:
             wrist = kin.body_pos[np.arange(n), self._wrist[self.hand]] - kin.body_pos[:, 0]
