@@ -32,6 +32,16 @@ def test_the_observation_says_whether_the_target_stands():
     assert env.target_present().tolist() == [False, True]
 
 
+def test_the_cue_reads_its_configured_value_once_withdrawn():
+    env = PointingVecEnv(2, None, SimConfig().with_updates(**WITHDRAWING, withdrawn_cue=5.0), autoreset=False)
+    obs, _ = env.reset(seed=0, options={"init": "rest", "target": [2.0, -0.9, 1.45], "hand": "right",
+                                        "withdraw": [0.0, np.inf]})
+    bit = env.layout["target_withdrawn"]
+    assert obs[:, bit].ravel().tolist() == [5.0, 0.0]
+    with pytest.raises(DeixisError, match="withdrawn_cue"):
+        SimConfig().with_updates(withdrawn_cue=0.0)
+
+
 def test_after_the_withdrawal_the_task_pays_for_rest_not_for_pointing():
     env = PointingVecEnv(2, None, SimConfig().with_updates(**WITHDRAWING), autoreset=False)
     env.reset(seed=0, options={"init": "rest", "target": [2.0, -0.9, 1.45], "hand": "right", "withdraw": [0.0, np.inf]})

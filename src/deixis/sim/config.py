@@ -256,10 +256,14 @@ class ObservationConfig(_Section):
 
     # The aim: the pointing ray's unit direction and tip -> target's, in the heading frame (6 numbers; D25).
     observe_aim: bool = False
-    # 0 while the target stands, 1 once it is withdrawn (1 number; D31).
+    # 0 while the target stands, withdrawn_cue once it is withdrawn (1 number; D31). The cue's weights move at
+    # the optimiser's pace whatever its value, so a larger value changes the actions sooner (the normaliser
+    # clips at ppo.obs_clip, 5).
     observe_withdrawal: bool = False
+    withdrawn_cue: float = 1.0
 
     FLAGS: ClassVar[tuple[str, ...]] = ("observe_aim", "observe_withdrawal")
+    RANGES: ClassVar[dict[str, Range]] = {"withdrawn_cue": positive()}
 
 
 @dataclass(frozen=True)

@@ -312,7 +312,7 @@ class PointingVecEnv(VectorEnv):
             origin, tip = self._ray(kin, sel)
             parts.append(aim_observation(kin.heading, origin, tip, self.target[sel]))
         if self.config.observation.observe_withdrawal:
-            parts.append((~self.target_present()[sel, None]).astype(float))
+            parts.append(self.config.observation.withdrawn_cue * (~self.target_present()[sel, None]).astype(float))
         obs = np.concatenate(parts, axis=1)
         if not np.isfinite(obs).all():  # only a blown-up env; its episode ends this step
             np.nan_to_num(obs, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
