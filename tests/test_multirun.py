@@ -199,3 +199,34 @@ def test_seed_lists_are_bounded_before_they_are_spelled_out():
         parse_seeds("0-99999999")
     with pytest.raises(DeixisError, match="seeds run from 0 to 4294967295"):
         parse_seeds("4294967296")
+
+
+@pytest.mark.slow
+def test_evaluate_on_ray_writes_what_a_run_here_writes(tmp_path, ray_cluster, capsys):
+    """`deixis evaluate --ray`: one task per policy for the rollouts, the kinematics, the referential rollouts
+    and the precision per region; every number is the one a run without Ray writes."""
+    common = ["dm4", "dm16", "--kinematics", "--referential", "--referential-targets", "4", "--group-targets", "2"]
+    assert main(["evaluate", *common, "--out", str(tmp_path / "here")]) == 0
+    assert main(["evaluate", *common, "--ray", "--out", str(tmp_path / "ray")]) == 0
+    assert "2 policies on 12 held-out targets as Ray tasks" in capsys.readouterr().out
+    for name in ("results.json", "groups.json"):
+        assert (tmp_path / "ray" / name).read_text() == (tmp_path / "here" / name).read_text(), name
+    here, there = (json.loads((tmp_path / d / "referential.json").read_text()) for d in ("here", "ray"))
+    for payload in (here, there):
+        payload.pop("timing_s", None)
+    assert there["results"] == here["results"] and there["cue_agreement"] == here["cue_agreement"]
+    # the sweep's grid in Ray tasks of 27 targets: the same angles, falls and motion as one batched rollout
+    grid = ["--azimuth-step", "45", "--heights", "1.3", "--distances", "0.7,2,4,6"]  # 32 targets: 2 tasks
+    assert main(["sweep", "dm4", *grid, "--out", str(tmp_path / "sweep-here")]) == 0
+    assert main(["sweep", "dm4", *grid, "--ray", "--out", str(tmp_path / "sweep-ray")]) == 0
+    assert "2 Ray tasks" in capsys.readouterr().out
+    here, there = (json.loads((tmp_path / d / "sweep.json").read_text()) for d in ("sweep-here", "sweep-ray"))
+    assert len(here["targets"]) == 32 and there["targets"] == here["targets"]
+
+
+def test_evaluate_on_ray_without_ray_says_how_to_get_it(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)
+    assert main(["evaluate", "dm4", "--ray", "--out", str(tmp_path / "e")]) == 2
+    err = capsys.readouterr().err
+    assert "Ray is not installed; pip install 'deixis[cluster]'" in err and "\n" not in err.strip()
+    assert not (tmp_path / "e").exists()

@@ -30,6 +30,7 @@ from deixis.errors import DeixisError
 from deixis.experiments import Experiment, load_experiment
 from deixis.fileio import write_text_atomic
 from deixis.limits import MAX_SEED
+from deixis.parallel import ray_map, ray_module, task_error
 
 RUNS_SUMMARY_FILE = "runs.json"
 TUNE_SUMMARY_FILE = "tune.json"
@@ -210,15 +211,6 @@ def run_spec(spec: RunSpec) -> dict[str, Any]:
     return summary
 
 
-def ray_module():
-    """Ray, or None when it is not installed (``pip install 'deixis[cluster]'``)."""
-    try:
-        import ray
-    except ImportError:
-        return None
-    return ray
-
-
 def run_all(specs: list[RunSpec], address: str | None = None, use_ray: bool = True,
             progress: bool = True) -> list[dict[str, Any]]:
     """Run every spec (Ray tasks when Ray is installed and ``use_ray``; otherwise one after another) and return
@@ -240,66 +232,18 @@ def run_all(specs: list[RunSpec], address: str | None = None, use_ray: bool = Tr
                 results.append(run_spec(spec))
                 bar.update(1)
             return results
-        return _run_on_ray(ray, specs, address, bar)
+        # the runs keep their checkpoints when cancelled; --resume continues them
+        return ray_map(run_spec, specs, [spec.cpus for spec in specs], address, bar, result=_task_result,
+                       retries=MAX_RETRIES)
     finally:
         bar.close()
 
 
-def check_reachable(address: str, timeout: float = 5.0) -> None:
-    """Refuse a ``HOST:PORT`` (or ``ray://HOST:PORT``) cluster address nothing answers at, before Ray would
-    retry it for minutes; other forms (``auto``) are Ray's to resolve."""
-    host, sep, port = address.removeprefix("ray://").rpartition(":")
-    if not sep or not port.isdigit():
-        return
-    try:
-        socket.create_connection((host, int(port)), timeout=timeout).close()
-    except OSError as err:
-        raise DeixisError(f"--ray {address}: nothing answers there ({err.strerror or err}); start the cluster with "
-                          "`ray start --head` and give the address it prints") from None
-
-
-def _run_on_ray(ray, specs: list[RunSpec], address: str | None, bar) -> list[dict[str, Any]]:
-    if address:
-        check_reachable(address)
-    started_here = not ray.is_initialized()
-    if started_here:
-        try:
-            ray.init(address=address, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
-        except (ConnectionError, RuntimeError, ValueError) as err:
-            where = f"--ray {address}" if address else "a local Ray cluster"
-            raise DeixisError(f"{where}: cannot connect or start ({str(err).splitlines()[0]}); "
-                              "check the address printed by `ray start --head`") from None
-    task = ray.remote(max_retries=MAX_RETRIES)(run_spec)
-    pending = {task.options(num_cpus=spec.cpus).remote(spec): i for i, spec in enumerate(specs)}
-    results: list[dict[str, Any] | None] = [None] * len(specs)
-    try:
-        while pending:
-            done, _ = ray.wait(list(pending), num_returns=1)
-            for ref in done:
-                i = pending.pop(ref)
-                results[i] = _task_result(ray, ref, specs[i])
-                bar.update(1)
-    except BaseException:
-        for ref in pending:  # the runs keep their checkpoints; --resume continues them
-            ray.cancel(ref, force=True)
-        raise
-    finally:
-        if started_here:
-            ray.shutdown()
-    return results  # type: ignore[return-value]
-
-
 def _task_result(ray, ref, spec: RunSpec) -> dict[str, Any]:
-    from ray.exceptions import RayTaskError, WorkerCrashedError
+    from ray.exceptions import WorkerCrashedError
 
     try:
-        return ray.get(ref)
-    except RayTaskError as err:
-        cause = err.cause if isinstance(getattr(err, "cause", None), Exception) else None
-        if isinstance(cause, DeixisError):
-            raise DeixisError(str(cause)) from None
-        raise DeixisError(f"run {spec.out} failed on its worker ({type(cause or err).__name__}: "
-                          f"{str(cause or err).splitlines()[-1] if str(cause or err) else ''})") from None
+        return task_error(ray, ref, f"run {spec.out}")
     except WorkerCrashedError:
         raise DeixisError(f"run {spec.out}: its worker died {MAX_RETRIES + 1} times; rerun with --resume to "
                           "continue from its checkpoint") from None

@@ -11,6 +11,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     from deixis.evaluation.protocol import DEFAULT_HORIZON, HORIZONS
     from deixis.evaluation.referential import DEFAULT_TARGETS
     from deixis.observer import DEFAULT_VIEWPOINT, VIEWPOINTS
+    from deixis.parallel import add_ray_flag
 
     p = sub.add_parser("evaluate", help="evaluate policies on held-out targets (Tables III-IV, Fig. 5)",
                        description=__doc__)
@@ -45,6 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="also measure Table II's rows like the recordings: rise time, peak and mean wrist speed, time "
                         "to peak, profile shape, hold, retraction (kinematics.md, kinematics.png, results.json's "
                         "<row>.kinematics)")
+    add_ray_flag(p, "roll the policies out as Ray tasks, one per policy")
     p.set_defaults(func=run)
 
 
@@ -60,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
     from deixis.fileio import check_writable_folder, staged_files, write_text_atomic
     from deixis.limits import check_size
     from deixis.observer import DEFAULT_VIEWPOINT
+    from deixis.parallel import check_ray_flag
     from deixis.rl.policy import load_policy
 
     if not args.referential and (args.referential_targets is not None or args.viewpoint is not None
@@ -76,23 +79,25 @@ def run(args: argparse.Namespace) -> int:
     if args.group_targets is not None and not 1 <= args.group_targets <= MAX_PER_GROUP:
         raise DeixisError(f"--group-targets must be between 1 and {MAX_PER_GROUP} per region, got {args.group_targets}")
     check_writable_folder(Path(args.out), f"--out {args.out}")  # before the (long) evaluation
+    check_ray_flag(args.ray, "evaluate without --ray")
     ds = open_dataset(args.dataset)
     policies = [load_policy(p) for p in args.policies]
     out = Path(args.out)
     with staged_files(out) as stage:  # the tables, figures and JSON of one run replace an earlier run's together
         result = evaluate(policies, ds, stage, horizon=args.horizon, selection=args.selection,
-                          allow_train_targets=args.allow_train_targets, progress=print, kinematics=args.kinematics)
+                          allow_train_targets=args.allow_train_targets, progress=print, kinematics=args.kinematics,
+                          ray_address=args.ray)
         if args.referential:
             paths = evaluate_referential(policies, row_names(policies), result.episodes, stage, n_targets,
                                          args.viewpoint or DEFAULT_VIEWPOINT, seed=args.referential_seed or 0,
-                                         synthetic=ds.synthetic, progress=print)
+                                         synthetic=ds.synthetic, progress=print, ray_address=args.ray)
             markdown = result.paths["markdown"]
             write_text_atomic(markdown, markdown.read_text() + "\nTable V (referential accuracy among distractors): "
                               "see [referential.md](referential.md), figure referential.png.\n")
             result.paths.update(paths)
         if args.group_targets is not None:
             result.paths.update(_write_groups(policies, result.episodes, args.selection, args.group_targets, stage,
-                                              ds.synthetic))
+                                              ds.synthetic, args.ray))
     result.paths = {kind: out / Path(path).relative_to(stage) for kind, path in result.paths.items()}
     print(result.paths["markdown"].read_text())
     if "groups_md" in result.paths:
@@ -106,16 +111,19 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_groups(policies, episodes, selection: str, per_group: int, out, synthetic: bool) -> dict:
+def _write_groups(policies, episodes, selection: str, per_group: int, out, synthetic: bool,
+                  ray_address: str | None = None) -> dict:
     """Per-region precision on generated targets (``deixis.evaluation.groups``): groups.json and groups.md."""
     import json
 
     from deixis.evaluation.groups import grouping_for, groups_markdown, precision_by_group
     from deixis.fileio import write_text_atomic
+    from deixis.parallel import each
 
     grouping = grouping_for(selection)
     print(f"precision per {grouping}: {per_group} generated targets per region, {len(policies)} policies")
-    results = [precision_by_group(p, grouping, per_group, references=episodes) for p in policies]
+    results = each(lambda p: precision_by_group(p, grouping, per_group, references=episodes), policies, ray_address,
+                   "precision per region of", [p.name for p in policies])
     data = {"format": "deixis-groups", "format_version": 1, "split_of_references": selection,
             "results": {r.policy: r.to_dict() for r in results}}
     paths = {"groups": out / "groups.json", "groups_md": out / "groups.md"}

@@ -24,7 +24,8 @@ def _floats(text: str, flag: str) -> list[float]:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from deixis.evaluation.sweep import AZIMUTH_STEP_DEG, DISTANCES_M, HEIGHTS_M
+    from deixis.evaluation.sweep import AZIMUTH_STEP_DEG, DISTANCES_M, HEIGHTS_M, RAY_CHUNK
+    from deixis.parallel import add_ray_flag
 
     p = sub.add_parser("sweep", help="where a policy can point: a grid of targets all around (sweep.json, sweep.png)",
                        description=__doc__)
@@ -36,6 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="target heights in metres (default: %(default)s)")
     p.add_argument("--distances", default=",".join(f"{v:g}" for v in DISTANCES_M), metavar="D,...",
                    help="horizontal target distances in metres (default: %(default)s)")
+    add_ray_flag(p, f"roll the grid out as Ray tasks of {RAY_CHUNK} targets each")
     p.set_defaults(func=run)
 
 
@@ -48,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
     from deixis.evaluation.sweep import STEP_M, WITHIN_AZIMUTH_DEG, WITHIN_DEG, sweep, write_sweep
     from deixis.fileio import check_writable_folder
     from deixis.limits import check_size
+    from deixis.parallel import check_ray_flag
     from deixis.rl.policy import load_policy
 
     heights, distances = _floats(args.heights, "--heights"), _floats(args.distances, "--distances")
@@ -59,8 +62,9 @@ def run(args: argparse.Namespace) -> int:
                "--azimuth-step x --heights x --distances")
     out = Path(args.out)
     check_writable_folder(out, f"--out {args.out}")
+    check_ray_flag(args.ray, "sweep without --ray")
     policy = load_policy(args.policy)
-    result = sweep(policy, args.azimuth_step, heights, distances, progress=print)
+    result = sweep(policy, args.azimuth_step, heights, distances, progress=print, ray_address=args.ray)
     grid = {"azimuth_step_deg": args.azimuth_step, "heights_m": heights, "distances_m": distances}
     paths = write_sweep(result, out, grid)
     print(f"{result.policy}: {result.within:.1%} of the grid targets with |azimuth| <= {WITHIN_AZIMUTH_DEG:g}° "

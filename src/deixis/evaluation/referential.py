@@ -45,6 +45,7 @@ from deixis.evaluation.single import DEFAULT_DURATION_S, default_hand
 from deixis.observer import (ANGULAR_SD_DEG, DEFAULT_VIEWPOINT, OBSERVERS, VERTICAL_BIAS_DEG, VIEWPOINTS,
                              arm_direction, choice, eye_direction, hand_points, legibility, object_angles, observe,
                              reading_ray, viewpoint)
+from deixis.parallel import each
 
 DEFAULT_TARGETS = 200
 REGION_SEED = 0
@@ -372,9 +373,11 @@ def _pooled(poses: Pose | dict[float, Pose], hands: list[str], targets: np.ndarr
 def referential_results(policies: list[Policy], names: list[str], episodes: list[EvalEpisode],
                         n_targets: int = DEFAULT_TARGETS, view: str = DEFAULT_VIEWPOINT,
                         separations=SEPARATIONS_DEG, k: int = DEFAULT_DISTRACTORS, seed: int = REGION_SEED,
-                        synthetic: bool = True, progress=None, nthread: int = 1) -> dict:
+                        synthetic: bool = True, progress=None, nthread: int = 1,
+                        ray_address: str | None = None) -> dict:
     """Every row's (the recordings', each policy's) referential accuracy, legibility, cue agreement, reading
-    errors and gestures with how they were made: the payload of referential.json."""
+    errors and gestures with how they were made: the payload of referential.json. ``ray_address`` (``""``: a
+    local cluster) rolls the policies out as Ray tasks, one per policy."""
     viewpoint(view)  # refuse an unknown viewpoint before any work
     say = progress or (lambda _msg: None)
     targets = referential_targets(episodes, n_targets, seed)
@@ -397,11 +400,20 @@ def referential_results(policies: list[Policy], names: list[str], episodes: list
     errors[GROUND_TRUTH] = {"recorded": _errors(gt_pose, rec_hands, rec_targets, view)}
     results_recorded[GROUND_TRUTH], by_weight_recorded[GROUND_TRUTH] = results[GROUND_TRUTH], by_weight[GROUND_TRUTH]
     timing[GROUND_TRUTH] = round(time.perf_counter() - start, 2)
-    for i, (policy, name) in enumerate(zip(policies, names), start=1):
-        say(f"referential [{i}/{len(policies)}] {name}: rolling out to {len(targets)} targets at once "
-            f"({len(recorded)} recorded, {len(targets) - len(recorded)} region)")
+    def hold(item):
+        i, policy, name = item
+        if ray_address is None:
+            say(f"referential [{i}/{len(policies)}] {name}: rolling out to {len(targets)} targets at once "
+                f"({len(recorded)} recorded, {len(targets) - len(recorded)} region)")
         t0 = time.perf_counter()
-        poses, info = policy_hold_poses(policy, targets, scenes, nthread)
+        return policy_hold_poses(policy, targets, scenes, nthread), time.perf_counter() - t0
+
+    if ray_address is not None:
+        say(f"referential: {len(policies)} policies as Ray tasks, each to {len(targets)} targets")
+    held = each(hold, [(i, p, n) for i, (p, n) in enumerate(zip(policies, names), start=1)], ray_address,
+                "referential rollout of", names)
+    for i, (policy, name, ((poses, info), seconds)) in enumerate(zip(policies, names, held), start=1):
+        t0 = time.perf_counter() - seconds  # the rollout's own time, wherever it ran
         rec = np.array(recorded, int)
         rec_poses = {sep: p[rec] for sep, p in poses.items()} if isinstance(poses, dict) else poses[rec]
         matrix[name] = observer_matrix(poses, hands, scenes)

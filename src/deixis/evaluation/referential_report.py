@@ -20,10 +20,11 @@ from deixis.observer import DEFAULT_VIEWPOINT, OBSERVERS
 def evaluate_referential(policies: list[Policy], names: list[str], episodes: list[EvalEpisode], out_dir: Path,
                          n_targets: int = DEFAULT_TARGETS, view: str = DEFAULT_VIEWPOINT,
                          separations=SEPARATIONS_DEG, k: int = DEFAULT_DISTRACTORS, seed: int = REGION_SEED,
-                         synthetic: bool = True, progress=None, nthread: int = 1) -> dict[str, Path]:
+                         synthetic: bool = True, progress=None, nthread: int = 1,
+                         ray_address: str | None = None) -> dict[str, Path]:
     """Write referential.json, referential.md (Table V) and referential.png; return their paths."""
     payload = referential_results(policies, names, episodes, n_targets, view, separations, k, seed, synthetic,
-                                  progress, nthread)
+                                  progress, nthread, ray_address)
     return write_referential(payload, out_dir)
 
 

@@ -26,6 +26,7 @@ from deixis.evaluation.protocol import (
 from deixis.evaluation.kinematics import Kinematics, policy_kinematics, recordings_kinematics, write_kinematics
 from deixis.evaluation.report import plot_reward_curves, write_quadrant_table, write_tables
 from deixis.fileio import write_text_atomic
+from deixis.parallel import each
 
 
 @dataclass
@@ -37,14 +38,19 @@ class Evaluation:
 
 
 def measure_kinematics(policies: list[Policy], names: list[str], episodes: list[EvalEpisode],
-                       results: list[PolicyResult], progress=None) -> list[Kinematics]:
+                       results: list[PolicyResult], progress=None, ray_address: str | None = None) -> list[Kinematics]:
     """The recordings' kinematics (into the ground-truth row) and each policy's (into its row's summary)."""
     recorded = recordings_kinematics(episodes, results[0].name)
-    measured = [recorded]
-    for policy, name in zip(policies, names):
-        if progress:
+
+    def one(pair):
+        policy, name = pair
+        if progress and ray_address is None:
             progress(f"kinematics of {name}: {len(episodes)} rollouts of the recorded movements' durations")
-        measured.append(policy_kinematics(policy, name, episodes, recorded))
+        return policy_kinematics(policy, name, episodes, recorded)
+
+    if progress and ray_address is not None:
+        progress(f"kinematics of {len(policies)} policies as Ray tasks")
+    measured = [recorded, *each(one, list(zip(policies, names)), ray_address, "kinematics of", names)]
     by_name = {r.name: r for r in results}
     for kin in measured:
         stats, info = kin.summary(recorded)
@@ -69,10 +75,11 @@ def row_names(policies: list[Policy]) -> list[str]:
 
 def evaluate(policies: list[Policy], ds: Dataset, out_dir: Path, horizon: str = DEFAULT_HORIZON,
              selection: str = "test", allow_train_targets: bool = False, progress=None,
-             kinematics: bool = False) -> Evaluation:
+             kinematics: bool = False, ray_address: str | None = None) -> Evaluation:
     """Tables III-IV and Fig. 5 of ``policies`` on ``selection``; with ``kinematics`` also Table II's rows
     measured like the recordings (``deixis.evaluation.kinematics``: kinematics.md, kinematics.png, and each
-    row's ``kinematics`` and ``kinematics_info`` in results.json)."""
+    row's ``kinematics`` and ``kinematics_info`` in results.json). ``ray_address`` (``""``: a local cluster)
+    rolls the policies out as Ray tasks, one per policy; the results are the same as here."""
     episodes = heldout_episodes(ds, selection)
     names = row_names(policies)
     # refuse before spending any time
@@ -80,10 +87,16 @@ def evaluate(policies: list[Policy], ds: Dataset, out_dir: Path, horizon: str = 
     # the recordings under the paper's forearm rule, and under each other rule a policy was trained with
     rules = ["forearm"] + sorted({policy_rule(p) for p in policies} - {"forearm"})
     results = [ground_truth_result(episodes, horizon, rule=rule) for rule in rules]
-    for policy, name in zip(policies, names):
-        if progress:
+    def one(pair):
+        policy, name = pair
+        if progress and ray_address is None:
             progress(f"evaluating {name} on {len(episodes)} held-out targets ({heldout[name].label()})")
-        result = run_policy(policy, episodes, horizon)
+        return run_policy(policy, episodes, horizon)
+
+    if progress and ray_address is not None:
+        progress(f"evaluating {len(policies)} policies on {len(episodes)} held-out targets as Ray tasks: "
+                 + ", ".join(f"{name} ({heldout[name].label()})" for name in names))
+    for result, name in zip(each(one, list(zip(policies, names)), ray_address, "evaluation of", names), names):
         result.name = name
         results.append(result)
     # a selection over the whole space (test360, val360, ...) is also reported per quadrant; the front-only
@@ -92,7 +105,7 @@ def evaluate(policies: list[Policy], ds: Dataset, out_dir: Path, horizon: str = 
     if per_quadrant:
         for r in results:
             r.summary.update(space_summary(r.per_episode, episodes))
-    moved = measure_kinematics(policies, names, episodes, results, progress) if kinematics else []
+    moved = measure_kinematics(policies, names, episodes, results, progress, ray_address) if kinematics else []
     row_rules = {ground_truth_name(rule): rule for rule in rules}
     row_rules.update({name: policy_rule(policy) for policy, name in zip(policies, names)})
     paths = write_tables({r.name: r.summary for r in results}, out_dir, synthetic=ds.synthetic, horizon=horizon,

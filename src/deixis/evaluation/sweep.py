@@ -18,6 +18,7 @@ from deixis.body import humanoid
 from deixis.evaluation.protocol import Policy, control_steps, policy_rule, rollout_from_rest, train_targets
 from deixis.evaluation.single import DEFAULT_DURATION_S, default_hand
 from deixis.fileio import atomic_path, atomic_paths
+from deixis.parallel import each
 from deixis.pointing import elevation_deg
 
 AZIMUTH_STEP_DEG = 15.0
@@ -26,6 +27,8 @@ DISTANCES_M = (0.7, 2.0, 4.0)
 #: The sweep's headline: the fraction of grid targets within this angle, over azimuths within +-WITHIN_AZIMUTH.
 WITHIN_DEG = 5.0
 WITHIN_AZIMUTH_DEG = 150.0
+#: Grid targets per Ray task of ``sweep(..., ray_address=...)`` (the default grid: 8 tasks).
+RAY_CHUNK = 27
 #: The figure's colour bands (degrees): the headline's 5 degrees is one of their edges.
 ANGLE_BANDS_DEG = (0.0, 2.0, 5.0, 10.0, 20.0, 45.0, 90.0, 180.0)
 #: An ankle that moved further than this on the floor took a step (amp-fr, feet planted, sways at most 2.5 cm).
@@ -95,25 +98,35 @@ def recorded_elevations(policy: Policy) -> list[float] | None:
 
 
 def sweep(policy: Policy, azimuth_step: float = AZIMUTH_STEP_DEG, heights=HEIGHTS_M, distances=DISTANCES_M,
-          duration: float = DEFAULT_DURATION_S, progress=None) -> Sweep:
+          duration: float = DEFAULT_DURATION_S, progress=None, ray_address: str | None = None) -> Sweep:
+    """``policy`` from rest toward every grid target: one batched rollout here, or (``ray_address``; ``""`` a
+    local cluster) Ray tasks of ``RAY_CHUNK`` targets each. The envs of a batch are independent, so the
+    numbers are the same either way."""
     grid = grid_targets(azimuth_step, heights, distances)
     targets = np.stack([g[3] for g in grid])
     hands = [default_hand(t) for t in targets]
-    steps = control_steps(duration)
     rule = policy_rule(policy)
+    chunks = [slice(0, len(grid))] if ray_address is None else [
+        slice(i, min(i + RAY_CHUNK, len(grid))) for i in range(0, len(grid), RAY_CHUNK)]
     if progress:
-        progress(f"sweeping {policy.name} over {len(grid)} targets ({duration:g} s each, one batched rollout, "
-                 f"rule {rule})")
-    roll = rollout_from_rest(policy, targets, hands, np.full(len(grid), duration), np.full(len(grid), steps))
-    angles = np.degrees(np.nanmin(roll.rule_angles[rule], axis=1))
-    travel, turn = body_motion(roll.body_pos)
+        how = "one batched rollout" if ray_address is None else f"{len(chunks)} Ray tasks"
+        progress(f"sweeping {policy.name} over {len(grid)} targets ({duration:g} s each, {how}, rule {rule})")
+
+    def measure(part: slice) -> tuple[np.ndarray, ...]:
+        n = part.stop - part.start
+        roll = rollout_from_rest(policy, targets[part], hands[part], np.full(n, duration),
+                                 np.full(n, control_steps(duration)))
+        return (np.degrees(np.nanmin(roll.rule_angles[rule], axis=1)), roll.fell, *body_motion(roll.body_pos))
+
+    measured = each(measure, chunks, ray_address, "sweep targets", [f"{c.start}-{c.stop - 1}" for c in chunks])
+    angles, falls, travel, turn = (np.concatenate(column) for column in zip(*measured))
     support = recorded_elevations(policy)
     elevation = elevation_deg(targets)
     rows = [{"azimuth_deg": a, "height_m": h, "distance_m": d, "target": [float(v) for v in xyz], "hand": hand,
              "angle_deg": float(angle), "fell": bool(fell), "foot_travel_m": round(float(f), 4),
              "turn_deg": round(float(t), 2), "elevation_deg": round(float(el), 2),
              "within_recorded_elevations": None if support is None else bool(support[0] <= el <= support[1])}
-            for (a, h, d, xyz), hand, angle, fell, f, t, el in zip(grid, hands, angles, roll.fell, travel, turn,
+            for (a, h, d, xyz), hand, angle, fell, f, t, el in zip(grid, hands, angles, falls, travel, turn,
                                                                     elevation)]
     inside = [r for r in rows if abs(r["azimuth_deg"]) <= WITHIN_AZIMUTH_DEG]
     within = float(np.mean([r["angle_deg"] <= WITHIN_DEG for r in inside])) if inside else float("nan")
