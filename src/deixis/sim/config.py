@@ -233,7 +233,7 @@ class ContextConfig(_Section):
     context_clutter_half_size: float = 0.5
     # The bayes observer that legibility and observer precision read, from this viewpoint and averaged over
     # these eye weights (empty: the viewpoint's own; D29), combined by their mean or by the worst of them ("min":
-    # paid only for a gesture that every one of those observers reads right; D37).
+    # paid only for a gesture that every one of those observers reads right; D38).
     context_viewpoint: str = "facing"
     observer_eye_weights: tuple[float, ...] = ()
     observer_combine: str = "mean"
