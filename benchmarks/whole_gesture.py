@@ -7,7 +7,7 @@ per movement:
 - hold drift: the largest change of the pointing angle (the policy's own rule) from its value at the apex,
   through the hold (apex to withdrawal), degrees;
 - back after: seconds from the withdrawal until the pointing wrist is within 5 cm of its rest position (None:
-  not within 3 s);
+  not within 3 s); and how far from rest the wrist is 1.5 s after the withdrawal, and at its closest;
 - retraction time: the segmenter's hold_end to end on the generated file, against the same movement's
   recorded retraction (its annotated hold_end to end).
 
@@ -72,6 +72,10 @@ def main() -> None:
             far = np.linalg.norm(wrist_positions(clip.joints, ep.hand) - rest[ep.hand], axis=-1)
             back = np.flatnonzero((t > meta["withdrawn_s"]) & (far <= REST_RADIUS_M))
             row["back_after_s"] = None if not len(back) else float(t[back[0]] - meta["withdrawn_s"])
+            after = t > meta["withdrawn_s"]
+            row["closest_to_rest_m"] = float(far[after].min()) if after.any() else None
+            due = after & (t <= meta["withdrawn_s"] + 1.5 + 1e-9)  # where the goal wants it by then
+            row["from_rest_at_1_5_s_m"] = float(far[due][-1]) if due.any() else None
         phases = res.phases or {}
         if phases.get("hold_end") is not None and phases.get("end") is not None:
             row["retraction_s"] = float(phases["end"] - phases["hold_end"])
@@ -88,6 +92,8 @@ def main() -> None:
         "hold_drift_deg": stats("hold_drift_deg"),
         "back_within_1_5_s": float(np.mean([b is not None and b <= 1.5 for b in back])),
         "back_after_s": stats("back_after_s"),
+        "from_rest_at_1_5_s_m": stats("from_rest_at_1_5_s_m"),
+        "closest_to_rest_m": stats("closest_to_rest_m"),
         "retraction_s": stats("retraction_s"),
         "recorded_retraction_s": stats("recorded_retraction_s"),
         "falls": int(sum(r["fell"] for r in rows)), "n": len(rows),
