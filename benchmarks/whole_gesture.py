@@ -58,15 +58,17 @@ def main() -> None:
     results = generate(policy, requests, 2.4)
     rest = {hand: wrist_positions(humanoid().rest_pose()[None], hand)[0] for hand in ("right", "left")}
     rows = []
-    for ref, ep, res in zip(refs, episodes, results):
+    for ref, ep, res, first in zip(refs, episodes, results, plain):
         clip, meta = res.clip, res.clip.meta
         t = np.arange(clip.n_frames) / clip.fps
         angle = np.degrees(pose_pointing_angle(clip.fk(), ep.hand, ep.target, rule))
         row = {"label": ep.label, "apex_s": res.apex_s, "withdrawn_s": meta.get("withdrawn_s"), "fell": res.fell,
                "notes": res.notes}
-        if res.apex_s is not None and meta.get("withdrawn_s") is not None:
-            hold = (t >= res.apex_s - 1e-9) & (t <= meta["withdrawn_s"] + 1e-9)
-            at_apex = angle[int(round(res.apex_s * clip.fps))]
+        if first.apex_s is not None and meta.get("withdrawn_s") is not None:
+            # the hold is timed from the apex of the rollout without withdrawal (generate's), which the
+            # retracting file repeats up to the withdrawal; its own segmentation may place the apex elsewhere
+            hold = (t >= first.apex_s - 1e-9) & (t <= meta["withdrawn_s"] + 1e-9)
+            at_apex = angle[int(round(first.apex_s * clip.fps))]
             row["apex_angle_deg"] = float(at_apex)
             row["hold_drift_deg"] = float(np.abs(angle[hold] - at_apex).max())
             far = np.linalg.norm(wrist_positions(clip.joints, ep.hand) - rest[ep.hand], axis=-1)

@@ -56,6 +56,22 @@ def test_after_the_withdrawal_the_task_pays_for_rest_not_for_pointing():
     assert rw.rest_reward(np.array([[0.1, 0, 0]]), np.zeros((1, 3)), 40.0)[0] == pytest.approx(np.exp(-0.4))
 
 
+def test_a_fine_rest_kernel_is_averaged_with_the_wide_one():
+    """rest_fine_scale: the rest term is the mean of the two kernels, from an arm still raised."""
+    def rest_after_a_raise(**reward):
+        env = PointingVecEnv(1, None, SimConfig().with_updates(**WITHDRAWING, **reward), autoreset=False)
+        env.reset(seed=0, options={"init": "rest", "target": [2.0, -0.9, 1.45], "hand": "right", "withdraw": [0.0]})
+        lift = np.zeros((1, 28))
+        lift[0, humanoid().joint("right_shoulder_y")] = -1.0  # the arm up and forward, away from rest
+        for _ in range(10):
+            _, _, _, _, info = env.step(lift)
+        return info["reward_rest"][0]
+
+    wide, narrow = rest_after_a_raise(rest_scale=3.0), rest_after_a_raise(rest_scale=40.0)
+    both = rest_after_a_raise(rest_scale=3.0, rest_fine_scale=40.0)
+    assert narrow < 0.9 * wide and both == pytest.approx((wide + narrow) / 2, rel=1e-9)
+
+
 def test_the_rest_term_has_a_weight_of_its_own_when_one_is_given():
     """sim.reward.w_rest replaces the default w_task + w_precision; pointing's pay is unchanged."""
     config = SimConfig().with_updates(**WITHDRAWING, w_rest=0.2)

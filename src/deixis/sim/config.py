@@ -159,6 +159,10 @@ class RewardConfig(_Section):
     # w_task + w_precision, what pointing pays at most (D31: so much that resting outbid pointing).
     rest_scale: float = 40.0
     w_rest: float | None = None
+    # With rest_fine_scale, the rest term is the mean of the kernels at rest_scale and rest_fine_scale: a wide
+    # kernel pays an arm starting down from a point (0.23 at 0.7 m for 3), but hardly tells 8 cm from 5 cm
+    # (0.981 and 0.993), which a narrow one does (0.77 and 0.90 for 40) (D31).
+    rest_fine_scale: float | None = None
 
     RANGES: ClassVar[dict[str, Range]] = {
         "w_tracking": non_negative(optional=True), "w_task": non_negative(), "w_style": non_negative(),
@@ -166,7 +170,8 @@ class RewardConfig(_Section):
         "com_weight": non_negative(), "pose_scale": non_negative(), "velocity_scale": non_negative(),
         "end_effector_scale": non_negative(), "com_scale": non_negative(), "w_precision": non_negative(),
         "precision_sd_deg": Range(0.0, 90.0, low_open=True), "task_onset_s": Range(0.0, 10.0),
-        "w_legibility": non_negative(), "rest_scale": positive(), "w_rest": non_negative(optional=True)}
+        "w_legibility": non_negative(), "rest_scale": positive(), "w_rest": non_negative(optional=True),
+        "rest_fine_scale": positive(optional=True)}
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
         "pointing_variant": REWARD_VARIANTS, "pointing_rule": RULES, "precision_ray": PRECISION_RAYS}
 

@@ -387,6 +387,8 @@ class PointingVecEnv(VectorEnv):
             wrist = kin.body_pos[np.arange(n), self._wrist[self.hand]] - kin.body_pos[:, 0]
             rel = to_frame(kin.heading, wrist[:, None])[:, 0]
             rest = rw.rest_reward(rel, self._rest_wrist[self.hand], cfg.reward.rest_scale)
+            if cfg.reward.rest_fine_scale is not None:  # a wide kernel to start down, a narrow one to arrive
+                rest = 0.5 * (rest + rw.rest_reward(rel, self._rest_wrist[self.hand], cfg.reward.rest_fine_scale))
             extra["reward_rest"] = rest
         values = {"reward_imitation": r_imit, "reward_pointing": r_task, **extra}
         shares = weighted_terms(self.reward_terms, values, {"onset": paid, "withdrawn": gone})
