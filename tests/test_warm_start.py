@@ -117,3 +117,18 @@ def test_a_missing_starting_policy_stops_the_run_before_its_folder_exists(tmp_pa
     with pytest.raises(DeixisError, match="no such policy file"):
         trainer.train()
     assert not (tmp_path / "run").exists()
+
+
+def test_a_policy_that_learnt_the_old_cue_is_refused_in_one_line(trained, tmp_path):
+    """Before the cue read 1 once withdrawn it read 1 while the target stood (layout name target_present): such a
+    policy would see the opposite of what it learnt, so loading it says so instead."""
+    state = torch.load(trained, map_location="cpu", weights_only=True)
+    layout = state["meta"]["obs_layout"]
+    stop = max(b for _, b in layout.values())
+    state["meta"]["obs_layout"] = {**layout, "target_present": [stop, stop + 1]}
+    old = tmp_path / "old-cue.pt"
+    torch.save(state, old)
+    with pytest.raises(DeixisError, match="observes the withdrawal cue of an older deixis") as err:
+        load_policy(old)
+    assert "\n" not in str(err.value)
+    assert load_policy(trained).obs_size == stop  # the file it came from still loads

@@ -400,6 +400,7 @@ def referential_results(policies: list[Policy], names: list[str], episodes: list
     errors[GROUND_TRUTH] = {"recorded": _errors(gt_pose, rec_hands, rec_targets, view)}
     results_recorded[GROUND_TRUTH], by_weight_recorded[GROUND_TRUTH] = results[GROUND_TRUTH], by_weight[GROUND_TRUTH]
     timing[GROUND_TRUTH] = round(time.perf_counter() - start, 2)
+
     def hold(item):
         i, policy, name = item
         if ray_address is None:

@@ -87,6 +87,7 @@ def evaluate(policies: list[Policy], ds: Dataset, out_dir: Path, horizon: str = 
     # the recordings under the paper's forearm rule, and under each other rule a policy was trained with
     rules = ["forearm"] + sorted({policy_rule(p) for p in policies} - {"forearm"})
     results = [ground_truth_result(episodes, horizon, rule=rule) for rule in rules]
+
     def one(pair):
         policy, name = pair
         if progress and ray_address is None:

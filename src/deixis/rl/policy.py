@@ -121,6 +121,11 @@ def load_policy(path: str | Path) -> Policy:
     except (KeyError, TypeError, ValueError, AttributeError) as err:
         missing = f"missing {err}" if isinstance(err, KeyError) else type(err).__name__
         raise FormatError(path, f"a damaged deixis policy file ({missing}); train it again with `deixis train`") from None
+    if "target_present" in policy.meta.get("obs_layout", {}):
+        # the withdrawal cue of early round-three runs read 1 while the target stood; today's reads 1 once it is
+        # withdrawn (design D31), so such a policy would see the opposite of what it learnt
+        raise FormatError(path, "observes the withdrawal cue of an older deixis (1 while the target stands; it now "
+                                "reads 1 once the target is withdrawn, design D31); train it again with `deixis train`")
     policy.source = "bundled" if path.resolve().parent == bundled_folder().resolve() else str(path)
     return policy
 
