@@ -5,7 +5,8 @@ the policy points from rest, holds H seconds after its apex, the target is withd
 per movement:
 
 - hold drift: the largest change of the pointing angle (the policy's own rule) from its value at the apex,
-  through the hold (apex to withdrawal), degrees;
+  through the hold (apex to withdrawal), degrees; and its signed change by the withdrawal (negative: the
+  policy was still closing in on the target);
 - back after: seconds from the withdrawal until the pointing wrist is within 5 cm of its rest position (None:
   not within 3 s); and how far from rest the wrist is 1.5 s after the withdrawal, and at its closest;
 - retraction time: the segmenter's hold_end to end on the generated file, against the same movement's
@@ -71,6 +72,7 @@ def main() -> None:
             at_apex = angle[int(round(first.apex_s * clip.fps))]
             row["apex_angle_deg"] = float(at_apex)
             row["hold_drift_deg"] = float(np.abs(angle[hold] - at_apex).max())
+            row["hold_change_deg"] = float(angle[hold][-1] - at_apex)  # < 0: still closing in on the target
             far = np.linalg.norm(wrist_positions(clip.joints, ep.hand) - rest[ep.hand], axis=-1)
             back = np.flatnonzero((t > meta["withdrawn_s"]) & (far <= REST_RADIUS_M))
             row["back_after_s"] = None if not len(back) else float(t[back[0]] - meta["withdrawn_s"])
@@ -92,6 +94,7 @@ def main() -> None:
     back = [r.get("back_after_s") for r in rows]
     summary = {
         "hold_drift_deg": stats("hold_drift_deg"),
+        "hold_change_deg": stats("hold_change_deg"),
         "back_within_1_5_s": float(np.mean([b is not None and b <= 1.5 for b in back])),
         "back_after_s": stats("back_after_s"),
         "from_rest_at_1_5_s_m": stats("from_rest_at_1_5_s_m"),
