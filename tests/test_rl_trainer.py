@@ -177,6 +177,17 @@ def test_the_best_check_on_the_held_out_split_is_kept_as_policy_best(tmp_path):
     best = load_policy(tmp_path / "run" / "policy_best.pt")
     assert best.meta["iterations"] == 4 and load_policy(tmp_path / "run" / "policy.pt").meta["iterations"] == 6
     assert summary["best_check"]["iteration"] == 4 and summary["best_check"]["heldout_r_max"] == [0.5, 0.05]
+    # a retracting policy's checks rank by the share back at rest first, then by r_max (design D31)
+    checks = iter([(0.60, 0.25), (0.55, 0.50), (0.61, 0.50), (0.62, 0.10)])
+
+    def retract_check(policy):
+        r_max, back = next(checks)
+        return {"heldout_r_max": [r_max, 0.05], "heldout_retracted": back, "heldout_split": "val360"}
+
+    summary = Trainer(tiny(iterations=6), tmp_path / "retract", progress=False, tensorboard=False,
+                      evaluate=retract_check).train()
+    assert summary["best_check"]["iteration"] == 6 and summary["best_check"]["heldout_r_max"] == [0.61, 0.05]
+    assert load_policy(tmp_path / "retract" / "policy_best.pt").meta["iterations"] == 6
     # without a held-out split there is nothing to choose on, so no such file
     Trainer(tiny(iterations=2), tmp_path / "bare", progress=False, tensorboard=False,
             evaluate=lambda policy: {"eval_x": 1.0}).train()

@@ -255,3 +255,19 @@ def test_an_evaluation_env_withdraws_only_on_request():
     assert np.isinf(env.withdraw_at).all()
     reset_at_rest(env, np.tile([2.0, -0.9, 1.45], (4, 1)), ["right"] * 4, np.full(4, 3.0), withdraw=np.full(4, 1.0))
     assert np.allclose(env.withdraw_at, 1.0)
+
+
+def test_the_training_check_reads_the_retraction_of_a_policy_that_sees_withdrawals():
+    """The trainer's check: back within 5 cm of rest within 1.5 s of a withdrawal, for a controller that returns
+    to rest on the cue and for the same one that ignores it."""
+    from deixis.default_data import open_dataset
+    from deixis.evaluation.training_check import retraction_check
+
+    heldout = open_dataset("synthetic:sphere", progress=False).selection_clips("val360")[:6]
+    retracting = ApexThenRest(np.array([1.5, -0.5, 0.7]))
+    staying = ApexThenRest(np.array([1.5, -0.5, 0.7]))
+    staying.rest = staying.apex  # the cue changes nothing
+    back, stays = retraction_check(retracting, heldout), retraction_check(staying, heldout)
+    assert back["heldout_retracted"] == 1.0 and back["heldout_rest_distance_m"] < 0.05
+    assert stays["heldout_retracted"] == 0.0 and stays["heldout_rest_distance_m"] > 0.2
+

@@ -402,15 +402,21 @@ def _postfix(log: dict[str, float]) -> str:
     return " ".join(parts)
 
 
+def _check_rank(evaluation: dict[str, Any]) -> tuple[float, float]:
+    """What makes a check better: a retracting policy's share of held-out movements back at rest first (it comes
+    and goes over training while the pointing holds, design D31), then the held-out mean r_max."""
+    return evaluation.get("heldout_retracted", 0.0), evaluation["heldout_r_max"][0]
+
+
 def _best_check(evaluations: list[dict[str, Any]]) -> dict[str, Any] | None:
-    """The first check with the highest held-out mean r_max, or None without held-out checks."""
+    """The first check with the highest rank (``_check_rank``), or None without held-out checks."""
     held = [e for e in evaluations if e.get("heldout_r_max")]
-    return max(held, key=lambda e: e["heldout_r_max"][0]) if held else None
+    return max(held, key=_check_rank) if held else None
 
 
 def _beats_every_check(evaluation: dict[str, Any], earlier: list[dict[str, Any]]) -> bool:
-    """Whether a check's held-out mean r_max is above every earlier one's (the first one always is)."""
+    """Whether a check ranks above every earlier one (the first one always does)."""
     if not evaluation.get("heldout_r_max"):
         return False
     best = _best_check(earlier)
-    return best is None or evaluation["heldout_r_max"][0] > best["heldout_r_max"][0]
+    return best is None or _check_rank(evaluation) > _check_rank(best)
