@@ -187,6 +187,7 @@ def test_the_best_check_on_the_held_out_split_is_kept_as_policy_best(tmp_path):
     summary = Trainer(tiny(iterations=6), tmp_path / "retract", progress=False, tensorboard=False,
                       evaluate=retract_check).train()
     assert summary["best_check"]["iteration"] == 6 and summary["best_check"]["heldout_r_max"] == [0.61, 0.05]
+    assert summary["best_check"]["heldout_retracted"] == 0.50
     assert load_policy(tmp_path / "retract" / "policy_best.pt").meta["iterations"] == 6
     # without a held-out split there is nothing to choose on, so no such file
     Trainer(tiny(iterations=2), tmp_path / "bare", progress=False, tensorboard=False,

@@ -342,6 +342,8 @@ class Trainer:
         if best is not None:
             result["best_check"] = {k: best.get(k) for k in ("iteration", "samples", "wall_seconds",
                                                              "heldout_r_max", "heldout_split")}
+            if "heldout_retracted" in best:  # what it was chosen on first
+                result["best_check"]["heldout_retracted"] = best["heldout_retracted"]
         result["training"] = self.record
         return result
 
