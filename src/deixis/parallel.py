@@ -101,12 +101,12 @@ def task_error(ray, ref, what: str) -> Any:
                           f"{str(cause or err).splitlines()[-1] if str(cause or err) else ''})") from None
 
 
-def _one_thread(call: tuple[Callable, Any]) -> Any:
-    """``fn(item)`` of ``call = (fn, item)`` with torch on one thread, as evaluation runs here: a worker's
+def _one_thread(call: tuple[Callable, Any, str]) -> Any:
+    """``fn(item)`` of ``call = (fn, item, label)`` with torch on one thread, as evaluation runs here: a worker's
     default would use its machine's cores, beside the other tasks' MuJoCo."""
     import torch
 
-    fn, item = call
+    fn, item, _ = call
     torch.set_num_threads(1)
     return fn(item)
 
@@ -119,10 +119,9 @@ def each(fn: Callable, items: Sequence, ray_address: str | None = None, what: st
     if ray_address is None:
         return [fn(item) for item in items]
     labels = list(names) if names is not None else [str(i + 1) for i in range(len(items))]
-    calls = [(fn, item) for item in items]
-    label_of = {id(call): label for call, label in zip(calls, labels)}
+    calls = [(fn, item, label) for item, label in zip(items, labels)]
     return ray_map(_one_thread, calls, [1] * len(calls), ray_address or None,
-                   result=lambda ray, ref, call: task_error(ray, ref, f"{what} {label_of[id(call)]}"))
+                   result=lambda ray, ref, call: task_error(ray, ref, f"{what} {call[2]}"))
 
 
 def check_ray_flag(address: str | None, without: str) -> None:
