@@ -31,11 +31,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:
-    from deixis.body import humanoid, wrist_positions
+    from deixis.body import wrist_from_rest
     from deixis.default_data import open_dataset
-    from deixis.evaluation.protocol import heldout_episodes, policy_rule, robust_stats
+    from deixis.evaluation.protocol import REST_RADIUS_M, heldout_episodes, policy_rule, robust_stats
     from deixis.fileio import write_text_atomic
-    from deixis.outputs.gestures import REST_RADIUS_M, Request, generate
+    from deixis.outputs.gestures import Request, generate
     from deixis.pointing import pose_pointing_angle
     from deixis.rl.policy import load_policy
 
@@ -57,7 +57,6 @@ def main() -> None:
     requests = [Request(f"m{i:02d}", ep.target, ep.hand, hold=args.hold if r.apex_s is not None else None)
                 for i, (ep, r) in enumerate(zip(episodes, plain))]
     results = generate(policy, requests, 2.4)
-    rest = {hand: wrist_positions(humanoid().rest_pose()[None], hand)[0] for hand in ("right", "left")}
     rows = []
     for ref, ep, res, first in zip(refs, episodes, results, plain):
         clip, meta = res.clip, res.clip.meta
@@ -73,7 +72,7 @@ def main() -> None:
             row["apex_angle_deg"] = float(at_apex)
             row["hold_drift_deg"] = float(np.abs(angle[hold] - at_apex).max())
             row["hold_change_deg"] = float(angle[hold][-1] - at_apex)  # < 0: still closing in on the target
-            far = np.linalg.norm(wrist_positions(clip.joints, ep.hand) - rest[ep.hand], axis=-1)
+            far = wrist_from_rest(clip.joints, ep.hand)
             back = np.flatnonzero((t > meta["withdrawn_s"]) & (far <= REST_RADIUS_M))
             row["back_after_s"] = None if not len(back) else float(t[back[0]] - meta["withdrawn_s"])
             after = t > meta["withdrawn_s"]

@@ -191,3 +191,10 @@ def wrist_positions(joints: np.ndarray, hand: str) -> np.ndarray:
     h = humanoid()
     root_pos, root_quat = h.standing_root()
     return h.fk(root_pos, root_quat, joints).body_pos[..., h.body(f"{hand}_wrist"), :]
+
+
+def wrist_from_rest(joints: np.ndarray, hand: str) -> np.ndarray:
+    """Distances (...,) of a hand's wrist from its rest-pose position for joint angles (..., 28), both with the
+    root standing at rest: how far a retraction still has to go."""
+    rest = wrist_positions(humanoid().rest_pose()[None], hand)[0]
+    return np.linalg.norm(wrist_positions(joints, hand) - rest, axis=-1)

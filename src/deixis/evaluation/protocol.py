@@ -26,6 +26,9 @@ HORIZONS = ("peak", "full")
 DEFAULT_HORIZON = "peak"
 #: Two targets closer than this are the same target for the held-out guard.
 SAME_TARGET_M = 0.01
+#: A wrist within this distance of its rest position is back at rest: where `generate --hold` ends a file, and
+#: the retraction goal of the trainer's check and `benchmarks/whole_gesture.py` (m).
+REST_RADIUS_M = 0.05
 
 
 class Policy(Protocol):

@@ -10,7 +10,7 @@ Two parts:
     r_mean, mean and sd over episodes (the paper's Table III numbers), and the fall rate;
   - for a policy that observes the target's withdrawal, its retraction toward the same targets: withdrawn
     ``RETRACT_WITHDRAW_S`` after the start, the share of movements whose pointing wrist is within
-    ``RETRACT_RADIUS_M`` of rest within ``RETRACT_WITHIN_S`` (issue "Move like a person"'s goal, as
+    ``REST_RADIUS_M`` of rest within ``RETRACT_WITHIN_S`` (issue "Move like a person"'s goal, as
     ``benchmarks/whole_gesture.py`` reads it), and the median closest approach. A retraction comes and goes
     over training while the pointing holds (design D31), so the trainer's best check is chosen on it first.
 
@@ -26,8 +26,8 @@ import numpy as np
 
 from deixis.dataset.selections import TEST_SPLITS
 from deixis.errors import DeixisError
-from deixis.evaluation.protocol import (Policy, control_steps, episodes_from_clips, observes_withdrawal, qpos_clip,
-                                        rollout_from_rest, run_policy)
+from deixis.evaluation.protocol import (REST_RADIUS_M, Policy, control_steps, episodes_from_clips, observes_withdrawal,
+                                        qpos_clip, rollout_from_rest, run_policy)
 from deixis.experiments import Experiment
 from deixis.motion.clip import MotionClip
 
@@ -70,25 +70,22 @@ def _masked_mean(x: np.ndarray, mask: np.ndarray) -> float:
 
 RETRACT_WITHDRAW_S = 1.5  # after the start: the policies' apex comes 0.5-1.3 s after it
 RETRACT_WITHIN_S = 1.5
-RETRACT_RADIUS_M = 0.05
 
 
 def retraction_check(policy: Policy, heldout: list[MotionClip]) -> dict[str, float]:
     """The share of ``heldout``'s movements (from rest toward each one's target, the target withdrawn
-    ``RETRACT_WITHDRAW_S`` in) whose pointing wrist is back within ``RETRACT_RADIUS_M`` of rest within
+    ``RETRACT_WITHDRAW_S`` in) whose pointing wrist is back within ``REST_RADIUS_M`` of rest within
     ``RETRACT_WITHIN_S`` of the withdrawal, and the median closest approach (m) after it."""
-    from deixis.body import humanoid, wrist_positions
+    from deixis.body import wrist_from_rest
 
     eps = episodes_from_clips(heldout)
     n, end = len(eps), RETRACT_WITHDRAW_S + RETRACT_WITHIN_S
     roll = rollout_from_rest(policy, np.stack([ep.target for ep in eps]), [ep.hand for ep in eps], np.full(n, end),
                              np.full(n, control_steps(end)), withdraw=np.full(n, RETRACT_WITHDRAW_S))
-    rest = humanoid().rest_pose()[None]
     after = slice(control_steps(RETRACT_WITHDRAW_S) + 1, None)
-    closest = np.array([np.linalg.norm(wrist_positions(qpos_clip(roll.qpos[i]).joints[after], ep.hand)
-                                       - wrist_positions(rest, ep.hand)[0], axis=-1).min()
+    closest = np.array([wrist_from_rest(qpos_clip(roll.qpos[i]).joints[after], ep.hand).min()
                         for i, ep in enumerate(eps)])
-    back = (closest <= RETRACT_RADIUS_M) & ~roll.fell
+    back = (closest <= REST_RADIUS_M) & ~roll.fell
     return {"heldout_retracted": round(float(back.mean()), 4),
             "heldout_rest_distance_m": round(float(np.median(closest)), 4)}
 

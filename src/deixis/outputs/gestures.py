@@ -38,8 +38,8 @@ import numpy as np
 from deixis.analysis.segment import SegmentationConfig, segment_clip, stroke_foot
 from deixis.body import HANDS
 from deixis.errors import DeixisError, FormatError
-from deixis.evaluation.protocol import (CONTROL_HZ, Policy, control_steps, observes_withdrawal, policy_rule,
-                                        qpos_clip, rollout_from_rest, with_rest)
+from deixis.evaluation.protocol import (CONTROL_HZ, REST_RADIUS_M, Policy, control_steps, observes_withdrawal,
+                                        policy_rule, qpos_clip, rollout_from_rest, with_rest)
 from deixis.evaluation.single import default_hand, object_problem
 from deixis.motion.clip import MotionClip, Movement, Target
 from deixis.pointing import RULES, pose_pointing_angle, pointing_reward
@@ -50,7 +50,6 @@ CSV_REQUIRED = ("name", "x", "y", "z")
 CSV_OPTIONAL = ("hand", "apex_at", "hold")
 #: A whole gesture's end: the file ends this long after the wrist is back within this radius of rest (m), or
 #: at the latest this long after the withdrawal (s); a hold is at most HOLD_MAX_S.
-REST_RADIUS_M = 0.05
 REST_SPEED = 0.05  # m/s: and the wrist all but still
 REST_TAIL_S = 0.5
 RETRACT_MAX_S = 3.0
