@@ -8,7 +8,8 @@ from deixis.body import HANDS
 from deixis.errors import DeixisError
 from deixis.experiments import load_experiment
 from deixis.sim import PointingVecEnv, SimConfig
-from deixis.sim.goals import in_space, sample_space_targets, side_hands
+from deixis.pointing import elevation_band, elevation_deg, rest_eye
+from deixis.sim.goals import FLOOR_CLEARANCE_M, in_space, sample_elevation_targets, sample_space_targets, side_hands
 
 SPACE = {"mode": "amp", "target_source": "space", "hand": "side", "target_jitter": 0.2}
 
@@ -25,6 +26,33 @@ def test_space_targets_cover_every_direction_and_stay_inside():
     assert not in_space(np.array([[0.2, 0.0, 1.0], [1.0, 0.0, 3.5], [7.0, 0.0, 1.0]]),
                         (-180, 180), (0.4, 6.0), (0.0, 3.0)).any()
     assert in_space(np.array([[-1.0, 0.1, 1.0]]), (-90, 90), (0.4, 6.0), (0.0, 3.0)).sum() == 0  # behind
+
+
+def test_elevation_targets_fill_every_band_alike_where_heights_uniform_starve_the_top():
+    rng = np.random.default_rng(0)
+    by_height = sample_space_targets(rng, 20000, (-180, 180), (0.4, 6.0), (0.0, 3.0))
+    by_elevation = sample_elevation_targets(rng, 20000, (-180, 180), (0.4, 6.0), (-75.0, 75.0), rest_eye())
+    share_above_50 = [np.mean(elevation_deg(p) >= 50.0) for p in (by_height, by_elevation)]
+    assert share_above_50[0] < 0.1  # about 9 %: why the elevation draw exists
+    assert share_above_50[1] == pytest.approx(25 / 150, abs=0.015)  # uniform over -75..+75
+    el = elevation_deg(by_elevation)
+    assert el.min() >= -75.0 - 1e-9 and el.max() <= 75.0 + 1e-9
+    assert by_elevation[:, 2].min() >= FLOOR_CLEARANCE_M - 1e-9  # a steep downward ray ends on the floor
+    steep = by_elevation[el < -60.0]
+    assert np.mean(np.isclose(steep[:, 2], FLOOR_CLEARANCE_M)) > 0.5  # most of them: the floor at one's feet
+    assert {elevation_band(p) for p in by_elevation[:200]} == {"below_-40", "-40_to_-10", "-10_to_20", "20_to_50",
+                                                               "above_50"}
+
+
+def test_env_draws_elevation_targets_when_asked(synthetic_dataset):
+    clips = synthetic_dataset.selection_clips("anywhere")
+    cfg = SimConfig().with_updates(**SPACE, target_elevation_deg=(40.0, 75.0), clip_target_fraction=0.0)
+    env = PointingVecEnv(256, clips, cfg)
+    _, info = env.reset(seed=1, options={"init": "start"})
+    el = elevation_deg(info["target"])
+    assert el.min() >= 40.0 - 1e-6 and el.max() <= 75.0 + 1e-6
+    with pytest.raises(DeixisError, match="target_elevation_deg"):
+        SimConfig().with_updates(target_elevation_deg=(60.0, 20.0))
 
 
 def test_side_rule_picks_the_hand_on_the_targets_side():

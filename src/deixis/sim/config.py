@@ -190,6 +190,9 @@ class GoalConfig(_Section):
     target_azimuth_deg: tuple[float, float] = (-180.0, 180.0)  # 0 = +x ahead, 90 = left
     target_distance: tuple[float, float] = (0.4, 6.0)  # horizontal, from the origin (m)
     target_height: tuple[float, float] = (0.0, 3.0)  # above the floor (m)
+    # "space" only: [low, high] degrees from the rest eye (+ up) to draw the direction uniform in elevation,
+    # in place of the height (a downward ray ends on the floor); empty: heights uniform in target_height.
+    target_elevation_deg: tuple[float, ...] = ()
     clip_target_fraction: float = 0.5
     target_jitter: float = 0.0  # side of a cube (m) the target is jittered in, uniformly (0.2 in Deichler 2023)
     # "clip" (the clip's pointing hand), "right", "left", "random" or "side": the clip's hand for a clip's
@@ -200,6 +203,9 @@ class GoalConfig(_Section):
     RANGES: ClassVar[dict[str, Range]] = {
         "clip_target_fraction": fraction(), "target_jitter": non_negative(), "cross_hand_fraction": fraction()}
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {"target_source": TARGET_SOURCES, "hand": HAND_CHOICES}
+    LISTS: ClassVar[dict[str, NumberList]] = {"target_elevation_deg": NumberList(
+        "empty or a [low, high] pair of degrees with -89 <= low <= high <= 89", lambda v: -89.0 <= v <= 89.0,
+        allow_empty=True, whole=lambda v: len(v) == 0 or (len(v) == 2 and v[0] <= v[1]))}
 
     def check(self, where: str) -> None:
         super().check(where)

@@ -23,11 +23,12 @@ from deixis.body import HANDS, Pose, humanoid
 from deixis.context import cluttered_scene, make_scene
 from deixis.errors import DeixisError
 from deixis.motion.clip import MotionClip
+from deixis.pointing import rest_eye
 from deixis.sim import rewards as rw
 from deixis.sim.amp import AMP_FEATURE_DIM, KEY_BODY_INDICES, amp_features
 from deixis.sim.config import SimConfig
 from deixis.sim.reward_terms import reward_terms, total, weighted_terms
-from deixis.sim.goals import sample_space_targets, side_hands
+from deixis.sim.goals import sample_elevation_targets, sample_space_targets, side_hands
 from deixis.sim.observations import (aim_observation, context_observation, end_effector_positions,
                                      goal_observation, joint_rotations, joint_velocity_vector, observation_dim,
                                      observation_layout, state_observation, to_frame)
@@ -132,6 +133,7 @@ class PointingVecEnv(VectorEnv):
         rest = h.fk(*h.standing_root(), h.rest_pose())  # standing at the origin facing +x: world = heading frame
         self._rest_wrist = rest.body_pos[self._wrist] - rest.body_pos[0]  # (hands, 3) relative to the root
         self._rng = np.random.default_rng()
+        self._rest_eye = rest_eye()  # where elevation-drawn targets are seen from
         n = num_envs
         self.clip_id = np.full(n, -1)  # reference clip per env, -1 = none
         self.ref_time = np.zeros(n)  # reference clock (s, clip time)
@@ -489,7 +491,12 @@ class PointingVecEnv(VectorEnv):
             target = _broadcast_rows(np.asarray(options["target"], float), n, 3)
         else:
             if cfg.goal.target_source == "space":  # only envs with a reference may take their clip's target
-                target = sample_space_targets(rng, n, cfg.goal.target_azimuth_deg, cfg.goal.target_distance, cfg.goal.target_height)
+                if cfg.goal.target_elevation_deg:
+                    target = sample_elevation_targets(rng, n, cfg.goal.target_azimuth_deg, cfg.goal.target_distance,
+                                                      cfg.goal.target_elevation_deg, self._rest_eye)
+                else:
+                    target = sample_space_targets(rng, n, cfg.goal.target_azimuth_deg, cfg.goal.target_distance,
+                                                  cfg.goal.target_height)
                 if ref is not None:
                     from_clip = ref.has_target[source] & (clip >= 0) & (rng.random(n) < cfg.goal.clip_target_fraction)
             else:

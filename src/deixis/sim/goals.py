@@ -3,7 +3,9 @@
 A space is azimuth x horizontal distance x height around the origin, where every episode starts. Azimuth 0
 is straight ahead (+x), 90 degrees the character's left (+y), the same convention as ``deixis sweep``.
 Distances are drawn log-uniform, because the direction to a near target changes fastest as it moves, and
-heights uniform above the floor.
+heights uniform above the floor; or, given an elevation range, the direction from the rest eye uniform in
+elevation, since heights uniform put only 9 % of the targets above +50 degrees from the eye, a band the sphere
+selections give a fifth of their regions (docs/design.md D40).
 """
 
 from __future__ import annotations
@@ -25,6 +27,25 @@ def sample_space_targets(rng: np.random.Generator, n: int, azimuth_deg: tuple[fl
     return np.stack([dist * np.cos(az), dist * np.sin(az), z], axis=1)
 
 
+#: A ray from the eye that meets the floor nearer than its drawn distance ends this high above it (m).
+FLOOR_CLEARANCE_M = 0.03
+
+
+def sample_elevation_targets(rng: np.random.Generator, n: int, azimuth_deg: tuple[float, float],
+                             distance: tuple[float, float], elevation_deg: tuple[float, float],
+                             eye: np.ndarray) -> np.ndarray:
+    """(n, 3) world targets seen from ``eye`` uniform in azimuth and elevation (degrees), at a horizontal
+    distance log-uniform in ``distance``; a downward ray that meets the floor sooner ends on the floor."""
+    az = np.radians(rng.uniform(azimuth_deg[0], azimuth_deg[1], size=n))
+    el = np.radians(rng.uniform(elevation_deg[0], elevation_deg[1], size=n))
+    dist = np.exp(rng.uniform(np.log(distance[0]), np.log(distance[1]), size=n))
+    drop = eye[2] - FLOOR_CLEARANCE_M
+    down = el < 0
+    dist[down] = np.minimum(dist[down], drop / np.tan(-el[down]))
+    z = eye[2] + dist * np.tan(el)
+    return np.stack([eye[0] + dist * np.cos(az), eye[1] + dist * np.sin(az), z], axis=1)
+
+
 def in_space(points: np.ndarray, azimuth_deg: tuple[float, float], distance: tuple[float, float],
              height: tuple[float, float]) -> np.ndarray:
     """(n,) whether each world point (n, 3) lies in the space (the boundaries included)."""
@@ -41,4 +62,5 @@ def side_hands(targets: np.ndarray) -> np.ndarray:
     return np.where(left, HANDS.index("left"), HANDS.index("right"))
 
 
-__all__ = ["sample_space_targets", "in_space", "side_hands", "SIDE_MARGIN_M"]
+__all__ = ["sample_space_targets", "sample_elevation_targets", "in_space", "side_hands", "SIDE_MARGIN_M",
+           "FLOOR_CLEARANCE_M"]
