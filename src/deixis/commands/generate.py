@@ -1,7 +1,8 @@
 """``deixis generate --target X Y Z --out FILE`` (or ``--targets targets.csv --out DIR``): motion files of the
 character pointing, from a policy: BVH (the deixis skeleton, for Blender), DeepMimic ``.txt``, or deixis ``.npz``
 with the target, the movement's phases and the pointing-angle curve. ``--apex-at T`` holds the rest pose first
-so that the stroke's apex lands at T seconds (e.g. on the word "that" of an utterance)."""
+so that the stroke's apex lands at T seconds (e.g. on the word "that" of an utterance); ``--hold S`` makes a
+whole gesture (hold, then retract) and ``--rise S`` asks a policy told its tempo for a stroke of S seconds."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ import argparse
 
 from deixis.commands import POLICY_HELP
 
-CSV_HELP = "CSV with columns name,x,y,z[,hand][,apex_at] (metres; one file NAME.<format> per row in --out DIR)"
+CSV_HELP = ("CSV with columns name,x,y,z[,hand][,apex_at][,hold][,rise] (metres, seconds; one file NAME.<format> per "
+            "row in --out DIR)")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -35,6 +37,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="a whole gesture: hold S seconds after the apex, then the target is withdrawn and the "
                         "character retracts; the file ends at rest (policies trained to retract only; a targets "
                         "CSV may give a hold column)")
+    p.add_argument("--rise", type=float, default=None, metavar="S",
+                   help="a tempo request: the stroke takes S seconds from rest to the apex, within the rises the "
+                        "policy trained on (policies told their tempo only; default for them 0.75; a targets CSV "
+                        "may give a rise column)")
     p.add_argument("--fps", type=float, default=None,
                    help="frame rate of the file (default: the control rate, 30; e.g. 60 or 120)")
     p.add_argument("--force", action="store_true", help="replace existing output files")
@@ -52,7 +58,8 @@ def run(args: argparse.Namespace) -> int:
     from deixis.evaluation.protocol import CONTROL_HZ
     from deixis.evaluation.single import default_hand, parse_duration, parse_target
     from deixis.fileio import check_output_file, check_writable_folder, claim_new
-    from deixis.outputs.gestures import HOLD_MAX_S, FORMATS, Request, generate, read_targets_csv, write_all
+    from deixis.outputs.gestures import (HOLD_MAX_S, FORMATS, RISE_MAX_S, Request, generate, read_targets_csv,
+                                         write_all)
     from deixis.limits import check_size
     from deixis.rl.policy import default_policy_name, load_policy
 
@@ -65,6 +72,8 @@ def run(args: argparse.Namespace) -> int:
         raise DeixisError(f"--apex-at must be over 0 and at most 600 s, got {args.apex_at:g}")
     if args.hold is not None and not 0 <= args.hold <= HOLD_MAX_S:
         raise DeixisError(f"--hold must be between 0 and {HOLD_MAX_S:g} s, got {args.hold:g}")
+    if args.rise is not None and not 0 < args.rise <= RISE_MAX_S:
+        raise DeixisError(f"--rise must be over 0 and at most {RISE_MAX_S:g} s, got {args.rise:g}")
     out = Path(args.out)
     if args.target is not None:
         if args.format is not None:
@@ -72,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
         if out.suffix.lower() not in FORMATS.values():
             raise DeixisError(f"--out {out}: give a file name ending in {', '.join(FORMATS.values())}")
         target = parse_target(args.target)
-        requests = [Request(out.stem, target, args.hand or default_hand(target), args.apex_at, hold=args.hold)]
+        requests = [Request(out.stem, target, args.hand or default_hand(target), args.apex_at, hold=args.hold,
+                            rise=args.rise)]
         check_output_file(out, force=args.force, flag="--out")
         paths = [out]
     else:
@@ -80,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
             raise DeixisError("--hand applies to --target; give a hand column in the CSV for --targets")
         if out.exists() and not out.is_dir():
             raise DeixisError(f"--out {out} is a file; with --targets give a folder")
-        requests = read_targets_csv(args.targets, args.apex_at, args.hold)
+        requests = read_targets_csv(args.targets, args.apex_at, args.hold, args.rise)
         ext = FORMATS[args.format or "npz"]
         paths = [out / f"{r.name}{ext}" for r in requests]
         check_writable_folder(out, f"--out {out}")
@@ -108,6 +118,8 @@ def run(args: argparse.Namespace) -> int:
             line += "; no apex found in the motion (no phases annotated)"
         elif req.apex_at is None:
             line += f"; apex at {result.apex_s:.3f} s"
+            if result.clip.meta.get("rise_asked_s") is not None:
+                line += f" (rise asked {result.clip.meta['rise_asked_s']:.2f} s)"
         else:
             line += (f"; apex at {result.apex_s:.3f} s (asked {req.apex_at:.3f} s, error {result.apex_error_s:+.3f} s; "
                      f"{result.rest_s:.2f} s of rest, then the policy's {result.rise_time_s:.2f} s rise)")

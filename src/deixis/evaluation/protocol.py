@@ -16,10 +16,10 @@ from deixis.evaluation.metrics import curve_metrics, summarize
 from deixis.evaluation.report import GROUND_TRUTH
 from deixis.motion.clip import MotionClip
 from deixis.pointing import (QUADRANTS, RULES, pointing_angle, pointing_reward, pose_pointing_angle, quadrant,
-                             rule_label)
+                             rest_eye, rule_label)
 from deixis.sim import SimConfig
 from deixis.sim.config import CONTROL_HZ, recorded  # CONTROL_HZ: the one source of the control rate
-from deixis.sim.goals import in_space
+from deixis.sim.goals import in_elevation_space, in_space
 from deixis.stats import mean_sd, robust_stats
 
 HORIZONS = ("peak", "full")
@@ -29,6 +29,9 @@ SAME_TARGET_M = 0.01
 #: A wrist within this distance of its rest position is back at rest: where `generate --hold` ends a file, and
 #: the retraction goal of the trainer's check and `benchmarks/whole_gesture.py` (m).
 REST_RADIUS_M = 0.05
+#: The rise (s) a policy told its tempo is asked for unless told otherwise: the default data's recorded movements
+#: rise in 0.74 s (median, `test`), the paper's in 0.71 s (mean, Table II).
+DEFAULT_RISE_S = 0.75
 
 
 class Policy(Protocol):
@@ -116,7 +119,7 @@ def episodes_from_clips(clips: list[MotionClip], labels: list[str] | None = None
     return episodes
 
 
-SPACE_KEYS = ("target_azimuth_deg", "target_distance", "target_height")
+SPACE_KEYS = ("target_azimuth_deg", "target_distance", "target_height", "target_elevation_deg")
 TRAINED_ON, IN_REGION, NEVER_SEEN, UNKNOWN = "trained on", "inside the training region", "never seen", "unknown"
 
 
@@ -163,6 +166,7 @@ def heldout_status(policy: Policy, episodes: list[EvalEpisode]) -> HeldoutStatus
     if sim.get("target_source") == "space":
         cfg = SimConfig().with_updates(**{k: sim[k] for k in SPACE_KEYS if k in sim})  # defaults where not recorded
         space = (cfg.goal.target_azimuth_deg, cfg.goal.target_distance, cfg.goal.target_height)
+        elevation = cfg.goal.target_elevation_deg  # drawn by elevation from the rest eye, not by height
     status = []
     for ep in episodes:
         offsets = np.abs(train - ep.target)
@@ -172,11 +176,18 @@ def heldout_status(policy: Policy, episodes: list[EvalEpisode]) -> HeldoutStatus
             status.append(UNKNOWN)
         elif (jitter > 0 and len(train) and np.any(np.all(offsets <= jitter / 2, axis=1))) or (
                 region is not None and np.all((ep.target >= region[:, 0]) & (ep.target <= region[:, 1]))) or (
-                space is not None and bool(in_space(ep.target, *space)[0])):
+                space is not None and _in_training_space(ep.target, space, elevation)):
             status.append(IN_REGION)
         else:
             status.append(NEVER_SEEN)
     return HeldoutStatus(status, f"no training record: {', '.join(missing)} missing" if missing else "")
+
+
+def _in_training_space(target: np.ndarray, space: tuple, elevation: tuple[float, ...]) -> bool:
+    """Whether a ``space`` goal drew ``target``: by height, or (``elevation`` given) by elevation from the eye."""
+    if elevation:
+        return bool(in_elevation_space(target, space[0], space[1], elevation, rest_eye())[0])
+    return bool(in_space(target, *space)[0])
 
 
 def check_heldout(policy: Policy, episodes: list[EvalEpisode], allow_train_targets: bool) -> HeldoutStatus:
@@ -275,31 +286,48 @@ def policy_rule(policy: Policy) -> str:
 def policy_env(policy: Policy, num_envs: int, nthread: int = 1):
     """A reference-free ``PointingVecEnv`` with the physics and observations ``policy`` was trained with. Its
     targets stand until they are withdrawn on request (``withdraw``): training's random withdrawals are not
-    drawn, so an evaluation measures pointing, and asks for a retraction only where it means to."""
+    drawn, so an evaluation measures pointing, and asks for a retraction only where it means to. A policy told
+    its tempo is asked for ``DEFAULT_RISE_S`` in every episode unless a reset asks otherwise, never a random one."""
     from deixis.sim import PointingVecEnv, SimConfig
 
     config = SimConfig.from_stored(policy.sim_config).with_updates(nthread=nthread, withdraw_fraction=0.0)
+    if config.observation.observe_tempo:
+        config = config.with_updates(rise_s=(DEFAULT_RISE_S, DEFAULT_RISE_S))
     return PointingVecEnv(num_envs=num_envs, clips=None, config=config, autoreset=False)
 
 
 def reset_at_rest(env, targets: np.ndarray, hands: list[str], durations: np.ndarray,
-                  context: np.ndarray | None = None, withdraw: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+                  context: np.ndarray | None = None, withdraw: np.ndarray | None = None,
+                  rise: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
     """Start every env of ``env`` from the rest pose, env i pointing at targets[i] with hands[i] for durations[i] s;
     ``context`` (N, k, 3): the distractors each env's policy observes (envs with context slots only);
     ``withdraw`` (N,): when each target is withdrawn, s after the start (inf = never; policies that observe the
-    withdrawal only)."""
+    withdrawal only); ``rise`` (N,): the rise (s) asked of each (policies told their tempo only)."""
     options = {"init": "rest", "target": np.asarray(targets, float), "hand": np.array(hands, dtype=object),
                "duration": np.asarray(durations, float)}
     if context is not None:
         options["context"] = np.asarray(context, float)
     if withdraw is not None:
         options["withdraw"] = np.asarray(withdraw, float)
+    if rise is not None:
+        options["rise"] = np.asarray(rise, float)
     return env.reset(seed=0, options=options)
 
 
 def observes_withdrawal(policy: Policy) -> bool:
     """Whether ``policy`` sees the target's withdrawal (and so can be asked to retract)."""
     return bool(recorded(policy.sim_config).get("observe_withdrawal", False))
+
+
+def observes_tempo(policy: Policy) -> bool:
+    """Whether ``policy`` is told the rise asked of it (``sim.observation.observe_tempo``: a tempo request)."""
+    return bool(recorded(policy.sim_config).get("observe_tempo", False))
+
+
+def trained_rise_s(policy: Policy) -> tuple[float, float]:
+    """The requested rises (s) a policy told its tempo trained on (``sim.goal.rise_s``)."""
+    low, high = recorded(policy.sim_config).get("rise_s", (0.5, 1.5))
+    return float(low), float(high)
 
 
 def _rule_angles(env, body_pos: np.ndarray, targets: np.ndarray, hands: list[str]) -> dict[str, np.ndarray]:
@@ -315,16 +343,20 @@ def _rule_angles(env, body_pos: np.ndarray, targets: np.ndarray, hands: list[str
 
 def rollout_from_rest(policy: Policy, targets: np.ndarray, hands: list[str], durations: np.ndarray,
                       steps: np.ndarray, nthread: int = 1, context: np.ndarray | None = None,
-                      withdraw: np.ndarray | None = None) -> Rollout:
+                      withdraw: np.ndarray | None = None, rise: np.ndarray | None = None) -> Rollout:
     """Run ``policy`` deterministically from the rest pose, env i with targets[i], hands[i] for steps[i] steps
     (and, for a policy with context slots, the distractors ``context[i]`` in view; for a policy that observes
-    the withdrawal, each target withdrawn ``withdraw[i]`` s after the start)."""
+    the withdrawal, each target withdrawn ``withdraw[i]`` s after the start; for a policy told its tempo, the
+    rise ``rise[i]`` s asked of each, ``DEFAULT_RISE_S`` when None)."""
     n = len(targets)
+    if rise is not None and not observes_tempo(policy):
+        raise DeixisError(f"policy {policy.name!r} takes no tempo request (it was not trained to observe a "
+                          "requested rise, sim.observation.observe_tempo); leave out the rise")
     env = policy_env(policy, n, nthread)
     steps = np.asarray(steps, int)
     n_steps = int(steps.max())
     try:
-        obs, info = reset_at_rest(env, targets, hands, durations, context, withdraw)
+        obs, info = reset_at_rest(env, targets, hands, durations, context, withdraw, rise)
         rewards = np.full((n, n_steps + 1), np.nan)
         angles = np.full((n, n_steps + 1), np.nan)
         rule_angles = {rule: np.full((n, n_steps + 1), np.nan) for rule in RULES}

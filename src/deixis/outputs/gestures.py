@@ -38,8 +38,9 @@ import numpy as np
 from deixis.analysis.segment import SegmentationConfig, segment_clip, stroke_foot
 from deixis.body import HANDS
 from deixis.errors import DeixisError, FormatError
-from deixis.evaluation.protocol import (CONTROL_HZ, REST_RADIUS_M, Policy, control_steps, observes_withdrawal,
-                                        policy_rule, qpos_clip, rollout_from_rest, with_rest)
+from deixis.evaluation.protocol import (CONTROL_HZ, DEFAULT_RISE_S, REST_RADIUS_M, Policy, control_steps,
+                                        observes_tempo, observes_withdrawal, policy_rule, qpos_clip,
+                                        rollout_from_rest, trained_rise_s, with_rest)
 from deixis.evaluation.single import default_hand, object_problem
 from deixis.motion.clip import MotionClip, Movement, Target
 from deixis.pointing import RULES, pose_pointing_angle, pointing_reward
@@ -47,13 +48,14 @@ from deixis.pointing import RULES, pose_pointing_angle, pointing_reward
 #: Output formats by ``--format`` name, and the extension each is written with.
 FORMATS = {"npz": ".npz", "bvh": ".bvh", "txt": ".txt"}
 CSV_REQUIRED = ("name", "x", "y", "z")
-CSV_OPTIONAL = ("hand", "apex_at", "hold")
+CSV_OPTIONAL = ("hand", "apex_at", "hold", "rise")
 #: A whole gesture's end: the file ends this long after the wrist is back within this radius of rest (m), or
 #: at the latest this long after the withdrawal (s); a hold is at most HOLD_MAX_S.
 REST_SPEED = 0.05  # m/s: and the wrist all but still
 REST_TAIL_S = 0.5
 RETRACT_MAX_S = 3.0
 HOLD_MAX_S = 60.0
+RISE_MAX_S = 10.0  # the most a rise may be asked (s); a policy takes only the rises it trained on
 #: Rest held before (and after) a generated motion while it is segmented (s); analysis only, never written.
 ANALYSIS_PAD_S = 1.0
 PHASES_RULE = ("start, rise_end, hold_end, end: deixis.analysis.segment (default config) on the written motion, "
@@ -77,6 +79,7 @@ class Request:
     line: int | None = None  # its line in a targets CSV
     hold: float | None = None  # s held after the apex before the target is withdrawn; None = no withdrawal
     source: str | None = None  # that CSV
+    rise: float | None = None  # s the stroke is asked to take (a tempo request); None = the policy's default
 
     def where(self) -> str:
         """Where the request came from, for a message: ``targets.csv: line 3: name: `` (nothing for --target)."""
@@ -112,10 +115,11 @@ def check_target(target: np.ndarray) -> str | None:
     return object_problem(target)
 
 
-def read_targets_csv(path: str | Path, apex_at: float | None = None, hold: float | None = None) -> list[Request]:
-    """The rows of a targets CSV (``name,x,y,z[,hand][,apex_at][,hold]``), every row checked before any is used; a
-    problem is a one-line FormatError naming the file and line. ``apex_at`` and ``hold`` are the defaults of
-    empty cells."""
+def read_targets_csv(path: str | Path, apex_at: float | None = None, hold: float | None = None,
+                     rise: float | None = None) -> list[Request]:
+    """The rows of a targets CSV (``name,x,y,z[,hand][,apex_at][,hold][,rise]``), every row checked before any is
+    used; a problem is a one-line FormatError naming the file and line. ``apex_at``, ``hold`` and ``rise`` are the
+    defaults of empty cells."""
     from deixis.dataset.importer import _number, _rows
 
     path = Path(path)
@@ -123,7 +127,7 @@ def read_targets_csv(path: str | Path, apex_at: float | None = None, hold: float
         raise DeixisError(f"--targets {path}: no such file")
     rows = _rows(path, CSV_REQUIRED, CSV_OPTIONAL)
     if not rows:
-        raise FormatError(path, "has no rows (columns name,x,y,z[,hand][,apex_at][,hold])")
+        raise FormatError(path, "has no rows (columns name,x,y,z[,hand][,apex_at][,hold][,rise])")
     seen: dict[str, int] = {}
     out = []
     for line, row in rows:
@@ -148,7 +152,11 @@ def read_targets_csv(path: str | Path, apex_at: float | None = None, hold: float
         held = _number(path, line, row, "hold") if row.get("hold") else hold
         if held is not None and not 0 <= held <= HOLD_MAX_S:
             raise FormatError(path, f"line {line}: hold {held:g} s of {name!r} must be between 0 and {HOLD_MAX_S:g} s")
-        out.append(Request(name, target, hand, at, line, held, str(path)))
+        asked = _number(path, line, row, "rise") if row.get("rise") else rise
+        if asked is not None and not 0 < asked <= RISE_MAX_S:
+            raise FormatError(path, f"line {line}: rise {asked:g} s of {name!r} must be over 0 and at most "
+                                    f"{RISE_MAX_S:g} s")
+        out.append(Request(name, target, hand, at, line, held, str(path), asked))
     return out
 
 
@@ -229,6 +237,24 @@ def _annotated(clip: MotionClip, request: Request, phases: dict | None, meta: di
                       source=f"deixis generate ({meta['policy']})", meta=full_meta)
 
 
+def _asked_rises(policy: Policy, requests: list[Request]) -> np.ndarray | None:
+    """Each request's asked rise (s; ``DEFAULT_RISE_S`` where it asks none) for a policy told its tempo, None
+    for one that is not; a rise asked of a policy that takes none, or outside the rises it trained on, is refused."""
+    asked = [r for r in requests if r.rise is not None]
+    if not observes_tempo(policy):
+        if asked:
+            raise DeixisError(f"{asked[0].where()}--rise: policy {policy.name} takes no tempo request (it was not "
+                              "trained to observe a requested rise, sim.observation.observe_tempo); leave out the "
+                              "rise or use a policy trained with it")
+        return None
+    low, high = trained_rise_s(policy)
+    for r in asked:
+        if not low - 1e-9 <= r.rise <= high + 1e-9:
+            raise DeixisError(f"{r.where()}--rise {r.rise:g} s is outside the rises policy {policy.name} trained on "
+                              f"({low:g} to {high:g} s); ask for one in that range")
+    return np.array([DEFAULT_RISE_S if r.rise is None else r.rise for r in requests])
+
+
 def generate(policy: Policy, requests: list[Request], duration: float, fps: float = CONTROL_HZ,
              progress: bool = False) -> list[Generated]:
     """Run ``policy`` from rest toward every request's target (one batched rollout of ``duration`` s), and make
@@ -240,7 +266,9 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
     steps = control_steps(duration)
     rule = policy_rule(policy)
     targets, hands = np.stack([r.target for r in requests]), [r.hand for r in requests]
-    roll = rollout_from_rest(policy, targets, hands, np.full(len(requests), duration), np.full(len(requests), steps))
+    asked_rise = _asked_rises(policy, requests)
+    roll = rollout_from_rest(policy, targets, hands, np.full(len(requests), duration), np.full(len(requests), steps),
+                             rise=asked_rise)
     holding = np.array([r.hold is not None for r in requests])
     withdrawn = np.full(len(requests), np.inf)  # s after the target's onset
     if holding.any():
@@ -256,7 +284,7 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
             withdrawn[i] = phases["apex"] + requests[i].hold
         durations = np.maximum(np.where(holding, withdrawn + RETRACT_MAX_S, duration), duration)
         roll = rollout_from_rest(policy, targets, hands, durations, np.array([control_steps(d) for d in durations]),
-                                 withdraw=withdrawn)
+                                 withdraw=withdrawn, rise=asked_rise)
     out = []
     for i, req in enumerate(tqdm(requests, desc="generate", unit="motion", disable=not progress)):
         where = req.where()
@@ -292,7 +320,7 @@ def generate(policy: Policy, requests: list[Request], duration: float, fps: floa
                 "hand": req.hand, "duration_s": float(duration), "fps": float(fps), "rest_s": frames / fps,
                 "rise_time_s": None if np.isnan(rise) else float(rise), "apex_at_s": req.apex_at,
                 "apex_s": None if phases is None else phases["apex"], "fell": bool(roll.fell[i]), "notes": notes,
-                "hold_s": req.hold,
+                "hold_s": req.hold, "rise_asked_s": None if asked_rise is None else float(asked_rise[i]),
                 "withdrawn_s": None if not holding[i] else float(frames / fps + withdrawn[i])}
         result = Generated(req, clip, phases, rise, frames / fps, bool(roll.fell[i]), notes)
         meta["apex_error_s"] = result.apex_error_s

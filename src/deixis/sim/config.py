@@ -155,6 +155,11 @@ class RewardConfig(_Section):
     task_onset_s: float = 0.0
     # Legibility: w_legibility * the observer's posterior of the target among the distractors (context section).
     w_legibility: float = 0.0
+    # The tempo term (a policy that observes its tempo): w_tempo * exp(-((angle - angle_ref) / tempo_sd_deg)^2 / 2)
+    # through the requested rise, angle_ref the angle at the movement's start brought to 0 on a minimum-jerk
+    # schedule over the requested rise (D41).
+    w_tempo: float = 0.0
+    tempo_sd_deg: float = 10.0
     # After a withdrawal the task pays w_rest * exp(-rest_scale * |wrist - rest wrist|^2) instead; w_rest None =
     # w_task + w_precision, what pointing pays at most (D31: so much that resting outbid pointing).
     rest_scale: float = 40.0
@@ -170,7 +175,8 @@ class RewardConfig(_Section):
         "com_weight": non_negative(), "pose_scale": non_negative(), "velocity_scale": non_negative(),
         "end_effector_scale": non_negative(), "com_scale": non_negative(), "w_precision": non_negative(),
         "precision_sd_deg": Range(0.0, 90.0, low_open=True), "task_onset_s": Range(0.0, 10.0),
-        "w_legibility": non_negative(), "rest_scale": positive(), "w_rest": non_negative(optional=True),
+        "w_legibility": non_negative(), "w_tempo": non_negative(),
+        "tempo_sd_deg": Range(0.0, 90.0, low_open=True), "rest_scale": positive(), "w_rest": non_negative(optional=True),
         "rest_fine_scale": positive(optional=True)}
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
         "pointing_variant": REWARD_VARIANTS, "pointing_rule": RULES, "precision_ray": PRECISION_RAYS}
@@ -194,6 +200,8 @@ class GoalConfig(_Section):
     # in place of the height (a downward ray ends on the floor); empty: heights uniform in target_height.
     target_elevation_deg: tuple[float, ...] = ()
     clip_target_fraction: float = 0.5
+    # The requested rise (s) of each episode, uniform in [low, high], for a policy that observes its tempo.
+    rise_s: tuple[float, ...] = (0.5, 1.5)
     target_jitter: float = 0.0  # side of a cube (m) the target is jittered in, uniformly (0.2 in Deichler 2023)
     # "clip" (the clip's pointing hand), "right", "left", "random" or "side": the clip's hand for a clip's
     # target, otherwise the hand on the target's side (+y = left), except cross_hand_fraction of the other hand.
@@ -205,7 +213,9 @@ class GoalConfig(_Section):
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {"target_source": TARGET_SOURCES, "hand": HAND_CHOICES}
     LISTS: ClassVar[dict[str, NumberList]] = {"target_elevation_deg": NumberList(
         "empty or a [low, high] pair of degrees with -89 <= low <= high <= 89", lambda v: -89.0 <= v <= 89.0,
-        allow_empty=True, whole=lambda v: len(v) == 0 or (len(v) == 2 and v[0] <= v[1]))}
+        allow_empty=True, whole=lambda v: len(v) == 0 or (len(v) == 2 and v[0] <= v[1])),
+        "rise_s": NumberList("a [low, high] pair of seconds with 0.1 <= low <= high <= 5", lambda v: 0.1 <= v <= 5.0,
+                             whole=lambda v: len(v) == 2 and v[0] <= v[1])}
 
     def check(self, where: str) -> None:
         super().check(where)
@@ -272,9 +282,16 @@ class ObservationConfig(_Section):
     # clips at ppo.obs_clip, 5).
     observe_withdrawal: bool = False
     withdrawn_cue: float = 1.0
+    # The tempo request: the episode's requested rise (s, drawn from goal.rise_s) and the stroke's clock, the
+    # time since the movement began over that rise, at most 2 (2 numbers; D41). With it the task's terms pay
+    # from the requested rise on (in place of task_onset_s), so that arriving sooner earns nothing. Both numbers
+    # are multiplied by tempo_scale: as for withdrawn_cue, a warm-started policy's zero weights on them grow at
+    # the optimiser's pace, so larger inputs move the actions sooner.
+    observe_tempo: bool = False
+    tempo_scale: float = 1.0
 
-    FLAGS: ClassVar[tuple[str, ...]] = ("observe_aim", "observe_withdrawal")
-    RANGES: ClassVar[dict[str, Range]] = {"withdrawn_cue": positive()}
+    FLAGS: ClassVar[tuple[str, ...]] = ("observe_aim", "observe_withdrawal", "observe_tempo")
+    RANGES: ClassVar[dict[str, Range]] = {"withdrawn_cue": positive(), "tempo_scale": positive()}
 
 
 @dataclass(frozen=True)
@@ -328,6 +345,9 @@ class SimConfig:
         if self.reward.w_legibility > 0 and self.context.context_objects == 0:
             raise DeixisError(f"sim.reward.w_legibility = {self.reward.w_legibility:g} needs "
                               "sim.context.context_objects > 0 (no distractors to be legible among)")
+        if self.reward.w_tempo > 0 and not self.observation.observe_tempo:
+            raise DeixisError(f"sim.reward.w_tempo = {self.reward.w_tempo:g} needs sim.observation.observe_tempo: "
+                              "true (a policy cannot keep a tempo it is not told)")
 
     @property
     def tracking_weight(self) -> float:

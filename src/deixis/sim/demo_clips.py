@@ -12,11 +12,7 @@ import numpy as np
 
 from deixis.body import humanoid
 from deixis.motion.clip import MotionClip, Movement, Target
-
-
-def minimum_jerk(tau: np.ndarray) -> np.ndarray:
-    tau = np.clip(tau, 0.0, 1.0)
-    return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+from deixis.sim.rewards import minimum_jerk
 
 
 def pointing_pose(hand: str = "right", elevation: float = 1.3, abduction: float = 0.3) -> np.ndarray:

@@ -23,7 +23,7 @@ from deixis.body import HANDS, Pose, humanoid
 from deixis.context import cluttered_scene, make_scene
 from deixis.errors import DeixisError
 from deixis.motion.clip import MotionClip
-from deixis.pointing import rest_eye
+from deixis.pointing import pointing_angle, rest_eye
 from deixis.sim import rewards as rw
 from deixis.sim.amp import AMP_FEATURE_DIM, KEY_BODY_INDICES, amp_features
 from deixis.sim.config import SimConfig
@@ -38,8 +38,9 @@ from deixis.sim.reference import END_EFFECTOR_INDICES, ReferenceBank
 INIT_CHOICES = ("rsi", "start", "rest")
 REWARD_TERMS = ("reward_pose", "reward_velocity", "reward_end_effector", "reward_com")
 #: The unweighted values of the reward's terms that step reports (deixis.sim.reward_terms's RewardTerm.value).
-LOGGED_VALUES = ("reward_imitation", "reward_pointing", "reward_legibility", "reward_precision", "reward_rest")
-RESET_OPTIONS = ("init", "clip", "target", "hand", "duration", "context", "withdraw")
+LOGGED_VALUES = ("reward_imitation", "reward_pointing", "reward_legibility", "reward_precision", "reward_rest",
+                 "reward_tempo")
+RESET_OPTIONS = ("init", "clip", "target", "hand", "duration", "context", "withdraw", "rise")
 
 
 class Kinematics(NamedTuple):
@@ -118,8 +119,11 @@ class PointingVecEnv(VectorEnv):
         self.physics = make_physics(num_envs, cfg)
         self.control_dt = cfg.control_dt
         self.n_context = cfg.context.context_objects
-        self.layout = observation_layout(self.with_phase, self.n_context, cfg.observation.observe_aim, cfg.observation.observe_withdrawal)
-        dim = observation_dim(self.with_phase, self.n_context, cfg.observation.observe_aim, cfg.observation.observe_withdrawal)
+        obs_cfg = cfg.observation
+        self.layout = observation_layout(self.with_phase, self.n_context, obs_cfg.observe_aim,
+                                         obs_cfg.observe_withdrawal, obs_cfg.observe_tempo)
+        dim = observation_dim(self.with_phase, self.n_context, obs_cfg.observe_aim, obs_cfg.observe_withdrawal,
+                              obs_cfg.observe_tempo)
         self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (dim,), np.float32)
         self.single_action_space = gym.spaces.Box(-1.0, 1.0, (humanoid().joint_ranges.shape[0],), np.float32)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
@@ -145,6 +149,12 @@ class PointingVecEnv(VectorEnv):
         self.own_target = np.zeros(n, dtype=bool)  # the env points at its clip's own target (sim.reward.w_tracking pays)
         self.episode_len = np.ones(n)
         self.withdraw_at = np.full(n, np.inf)  # elapsed time (s) at which the target is withdrawn; inf = never
+        # The tempo request (observation.observe_tempo): each episode's requested rise (s), the pointing angle
+        # (rad) where its stroke began, and whether the stroke began in this episode (not in a clip before an
+        # RSI start), which the tempo term needs.
+        self.rise = np.ones(n)
+        self.stroke_from = np.zeros(n)
+        self.stroke_seen = np.zeros(n, dtype=bool)
         self.target = np.zeros((n, 3))  # world frame
         self.hand = np.zeros(n, dtype=int)  # index into HANDS
         # Context objects (distractors) of each env's episode, world frame, and which slots hold one.
@@ -255,6 +265,7 @@ class PointingVecEnv(VectorEnv):
         self.own_target[ids] = False  # the clip's recorded movement no longer goes to this target
         if hand is not None:
             self.hand[ids] = HANDS.index(hand)
+        self._start_strokes(ids, np.ones(len(ids), dtype=bool))
         if self.n_context:
             self._draw_context(ids, {})
         self._observe(self._kinematics(ids), ids)
@@ -270,6 +281,10 @@ class PointingVecEnv(VectorEnv):
         self.withdraw_at[ids] = np.minimum(self.withdraw_at[ids], self.elapsed[ids])
         self._observe(self._kinematics(ids), ids)
         return self._obs.copy()
+
+    def stroke_clock(self) -> np.ndarray:
+        """(N,) time since the movement toward the target began over the requested rise, at most 2."""
+        return np.clip((self.elapsed - self.movement_start) / self.rise, 0.0, 2.0)
 
     def target_present(self) -> np.ndarray:
         """(N,) bool: whose target still stands (always true without ``observe_withdrawal``)."""
@@ -315,6 +330,9 @@ class PointingVecEnv(VectorEnv):
             parts.append(aim_observation(kin.heading, origin, tip, self.target[sel]))
         if self.config.observation.observe_withdrawal:
             parts.append(self.config.observation.withdrawn_cue * (~self.target_present()[sel, None]).astype(float))
+        if self.config.observation.observe_tempo:
+            tempo = np.stack([self.rise[sel], self.stroke_clock()[sel]], axis=1)
+            parts.append(self.config.observation.tempo_scale * tempo)
         obs = np.concatenate(parts, axis=1)
         if not np.isfinite(obs).all():  # only a blown-up env; its episode ends this step
             np.nan_to_num(obs, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
@@ -348,8 +366,13 @@ class PointingVecEnv(VectorEnv):
         r_task, angle = rw.pointing_task_reward(origin, tip, self.target, cfg.reward.pointing_variant)
         # the task pays from its onset on (1 or 0 per env); r_task itself is reported ungated
         paid = 1.0
+        since = self.elapsed - self.movement_start
         if cfg.reward.task_onset_s > 0:
-            paid = (self.elapsed - self.movement_start >= cfg.reward.task_onset_s - 1e-9).astype(float)
+            paid = (since >= cfg.reward.task_onset_s - 1e-9).astype(float)
+        stroke = None
+        if cfg.observation.observe_tempo:  # the task pays from the requested rise on; the tempo term before it
+            paid = np.where(self.stroke_seen, since >= self.rise - 1e-9, paid).astype(float)
+            stroke = (self.stroke_seen & (since < self.rise - 1e-9)).astype(float)
         gone = None
         if cfg.observation.observe_withdrawal:  # once withdrawn, the task pays for the return to rest instead
             gone = ~self.target_present()
@@ -385,6 +408,9 @@ class PointingVecEnv(VectorEnv):
         if self.n_context:  # legibility among the target and the distractors (logged even at weight 0)
             legible = combine([rw.legibility_from_angles(r, self.context_mask) for r in readings], axis=0)
             extra["reward_legibility"] = legible
+        if cfg.reward.w_tempo > 0:
+            scheduled = self.stroke_from * (1.0 - rw.minimum_jerk(since / self.rise))
+            extra["reward_tempo"] = rw.precision_reward(angle - scheduled, cfg.reward.tempo_sd_deg)
         if gone is not None:
             wrist = kin.body_pos[np.arange(n), self._wrist[self.hand]] - kin.body_pos[:, 0]
             rel = to_frame(kin.heading, wrist[:, None])[:, 0]
@@ -393,7 +419,7 @@ class PointingVecEnv(VectorEnv):
                 rest = 0.5 * (rest + rw.rest_reward(rel, self._rest_wrist[self.hand], cfg.reward.rest_fine_scale))
             extra["reward_rest"] = rest
         values = {"reward_imitation": r_imit, "reward_pointing": r_task, **extra}
-        shares = weighted_terms(self.reward_terms, values, {"onset": paid, "withdrawn": gone})
+        shares = weighted_terms(self.reward_terms, values, {"onset": paid, "withdrawn": gone, "stroke": stroke})
         reward = total(shares, n)
         return {"reward": reward, **terms, **values, **{f"reward_share_{k}": v for k, v in shares.items()},
                 "pointing_angle": angle, "phase": self._phase(), "has_reference": has_ref.copy()}
@@ -471,6 +497,18 @@ class PointingVecEnv(VectorEnv):
         self.target[ids], self.hand[ids], own_target = self._sample_goal(clip, options)
         self.movement_start[ids] = np.where(own_target, -start_time, 0.0)
         self.own_target[ids] = own_target
+        if cfg.observation.observe_tempo:  # drawn only here, so that other configs keep their random streams
+            if "rise" in options:
+                rise = _broadcast_rows(np.asarray(options["rise"], float), n)
+                if not (np.isfinite(rise).all() and (rise > 0).all()):
+                    raise DeixisError("reset option rise must be seconds > 0")
+                self.rise[ids] = rise
+            else:
+                self.rise[ids] = rng.uniform(*cfg.goal.rise_s, size=n)
+            self._start_strokes(ids, self.movement_start[ids] >= 0.0)
+        elif "rise" in options:
+            raise DeixisError("reset option rise given, but sim.observation.observe_tempo is false (the policy is "
+                              "not told a tempo)")
         if self.n_context:  # after the goal, so that the goals drawn per seed match a context-free env's
             self._draw_context(ids, options)
         self.withdraw_at[ids] = self._draw_withdrawal(ids, clip, start_time, own_target, options)
@@ -529,6 +567,13 @@ class PointingVecEnv(VectorEnv):
                 clip_hand = np.where(source >= 0, ref.hand[np.maximum(source, 0)], -1)
                 hand = np.where(clip_hand >= 0, clip_hand, hand)
         return target, hand, from_clip & (clip >= 0)
+
+    def _start_strokes(self, ids: np.ndarray, seen: np.ndarray) -> None:
+        """Note where the strokes of envs ``ids`` begin: the pointing angle now, and whether it is their start."""
+        kin = self._kinematics(ids)
+        origin, tip = self._ray(kin, ids)
+        self.stroke_from[ids] = pointing_angle(origin, tip, self.target[ids])
+        self.stroke_seen[ids] = seen
 
     def _draw_withdrawal(self, ids: np.ndarray, clip: np.ndarray, start_time: np.ndarray, own_target: np.ndarray,
                          options: dict[str, Any]) -> np.ndarray:

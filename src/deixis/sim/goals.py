@@ -56,11 +56,25 @@ def in_space(points: np.ndarray, azimuth_deg: tuple[float, float], distance: tup
             & (p[:, 2] >= height[0]) & (p[:, 2] <= height[1]))
 
 
+def in_elevation_space(points: np.ndarray, azimuth_deg: tuple[float, float], distance: tuple[float, float],
+                       elevation_deg: tuple[float, float], eye: np.ndarray) -> np.ndarray:
+    """(n,) whether each world point (n, 3) lies where ``sample_elevation_targets`` draws (boundaries included;
+    the horizontal distance from the origin, the elevation from ``eye``, and above the floor)."""
+    p = np.atleast_2d(np.asarray(points, float))
+    az = np.degrees(np.arctan2(p[:, 1], p[:, 0]))
+    dist = np.hypot(p[:, 0], p[:, 1])
+    v = p - eye
+    el = np.degrees(np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1])))
+    return ((az >= azimuth_deg[0]) & (az <= azimuth_deg[1]) & (dist >= distance[0] - 1e-9)
+            & (dist <= distance[1] + 1e-9) & (el >= elevation_deg[0] - 1e-9) & (el <= elevation_deg[1] + 1e-9)
+            & (p[:, 2] >= FLOOR_CLEARANCE_M - 1e-9))
+
+
 def side_hands(targets: np.ndarray) -> np.ndarray:
     """(n,) hand indices into ``HANDS``: the hand on each target's side (left for +y beyond the margin)."""
     left = np.asarray(targets, float)[:, 1] > SIDE_MARGIN_M
     return np.where(left, HANDS.index("left"), HANDS.index("right"))
 
 
-__all__ = ["sample_space_targets", "sample_elevation_targets", "in_space", "side_hands", "SIDE_MARGIN_M",
+__all__ = ["sample_space_targets", "sample_elevation_targets", "in_space", "in_elevation_space", "side_hands", "SIDE_MARGIN_M",
            "FLOOR_CLEARANCE_M"]

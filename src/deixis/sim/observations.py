@@ -11,7 +11,9 @@ Layout of one observation (``observation_layout`` gives the slices):
   (``SimConfig.observation.observe_withdrawal`` only, 1): 0 while the target stands, 1 once it is withdrawn (the cue to
   retract). It is 1 where the behaviour must change, not 0: a first-layer weight learns only from states where
   its input is non-zero, and a cue that read 0 after the withdrawal gave a warm-started policy no gradient toward
-  retracting (design D31).
+  retracting (design D31) | tempo (``SimConfig.observation.observe_tempo`` only, 2): the requested rise (s) and
+  the stroke's clock, the time since the movement began over the requested rise, at most 2, both times
+  ``tempo_scale`` (design D41).
 """
 
 from __future__ import annotations
@@ -26,17 +28,19 @@ STATE_DIM = 1 + 3 * (N_BODIES - 1) + 6 * N_BODIES + 3 * N_BODIES + 3 * N_BODIES
 GOAL_DIM = 3 + len(HANDS)
 CONTEXT_SLOT_DIM = 4  # x, y, z in the heading frame relative to the root, then the mask bit
 AIM_DIM = 6  # the pointing ray's unit direction, then tip -> target's, in the heading frame
+TEMPO_DIM = 2  # the requested rise (s), then the stroke's clock (time since the movement began over it, at most 2)
 
 
-def observation_dim(with_phase: bool, context_objects: int = 0, aim: bool = False, withdrawal: bool = False) -> int:
+def observation_dim(with_phase: bool, context_objects: int = 0, aim: bool = False, withdrawal: bool = False,
+                    tempo: bool = False) -> int:
     return (STATE_DIM + int(with_phase) + GOAL_DIM + CONTEXT_SLOT_DIM * context_objects + AIM_DIM * int(aim)
-            + int(withdrawal))
+            + int(withdrawal) + TEMPO_DIM * int(tempo))
 
 
 def observation_layout(with_phase: bool, context_objects: int = 0, aim: bool = False,
-                       withdrawal: bool = False) -> dict[str, slice]:
-    """Named slices of the observation vector (``context`` only when there are context objects, ``aim`` and
-    ``target_withdrawn`` only when asked for)."""
+                       withdrawal: bool = False, tempo: bool = False) -> dict[str, slice]:
+    """Named slices of the observation vector (``context`` only when there are context objects, ``aim``,
+    ``target_withdrawn`` and ``tempo`` only when asked for)."""
     sizes = [("root_height", 1), ("body_pos", 3 * (N_BODIES - 1)), ("body_rot", 6 * N_BODIES),
              ("body_linvel", 3 * N_BODIES), ("body_angvel", 3 * N_BODIES)]
     if with_phase:
@@ -48,6 +52,8 @@ def observation_layout(with_phase: bool, context_objects: int = 0, aim: bool = F
         sizes.append(("aim", AIM_DIM))
     if withdrawal:
         sizes.append(("target_withdrawn", 1))
+    if tempo:
+        sizes.append(("tempo", TEMPO_DIM))
     out, start = {}, 0
     for name, size in sizes:
         out[name] = slice(start, start + size)

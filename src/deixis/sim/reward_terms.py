@@ -9,11 +9,14 @@ env reports each step) and its gate g_k (0 or 1 per env). In summing order:
   ``task``       ``w_task`` x r_G, the pointing reward (task mode: weight 1), from the task's onset on;
   ``precision``  ``w_precision`` x the precision term, from the onset on;
   ``legibility`` ``w_legibility`` x the observer's posterior of the target among the distractors, from the onset;
+  ``tempo``      ``w_tempo`` x the tempo term (the pointing angle on a minimum-jerk schedule), through the
+                 requested rise of a stroke that began in the episode;
   ``rest``       ``w_rest`` (default ``w_task`` + ``w_precision``) x the return to rest, once the target is withdrawn;
   ``style``      ``w_style`` x the discriminator's style reward (amp mode): the trainer supplies its value at
                  update time, so the env's reward holds every term but this one.
 
-A term of weight 0 adds nothing and is not computed where it needs work of its own (precision, tracking in amp).
+A term of weight 0 adds nothing and is not computed where it needs work of its own (precision, tempo,
+tracking in amp).
 """
 
 from __future__ import annotations
@@ -24,8 +27,9 @@ import numpy as np
 
 from deixis.sim.config import SimConfig
 
-#: Gates: "onset" pays from the task's onset on and not after the target's withdrawal; "withdrawn" only after it.
-GATES = ("onset", "withdrawn")
+#: Gates: "onset" pays from the task's onset on and not after the target's withdrawal; "withdrawn" only after it;
+#: "stroke" through the requested rise (a policy that observes its tempo).
+GATES = ("onset", "withdrawn", "stroke")
 
 
 @dataclass(frozen=True)
@@ -46,6 +50,8 @@ def reward_terms(config: SimConfig) -> tuple[RewardTerm, ...]:
     terms += [RewardTerm("task", 1.0 if c.mode == "task" else c.reward.w_task, "reward_pointing", "onset"),
               RewardTerm("precision", c.reward.w_precision, "reward_precision", "onset"),
               RewardTerm("legibility", c.reward.w_legibility, "reward_legibility", "onset")]
+    if c.observation.observe_tempo:
+        terms.append(RewardTerm("tempo", c.reward.w_tempo, "reward_tempo", "stroke"))
     if c.observation.observe_withdrawal:
         terms.append(RewardTerm("rest", c.rest_weight, "reward_rest", "withdrawn"))
     if c.mode == "amp":
