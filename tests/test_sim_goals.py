@@ -104,6 +104,14 @@ def test_heldout_guard_knows_a_trained_space():
                 EvalEpisode("too high", np.array([1.0, 0.0, 3.6]), "right", None, 0.0)]
     assert heldout_status(Meta, episodes).per_episode == [IN_REGION, NEVER_SEEN]
 
+    class ByElevation:  # the same space drawn by elevation: 3.6 m high at 1 m is 62 degrees up, inside +-75
+        name = "q"
+        meta = {"train_targets": [], "sim_config": SimConfig().with_updates(
+            **SPACE, target_elevation_deg=(-75.0, 75.0)).to_dict()}
+
+    steep = EvalEpisode("straight up", np.array([0.3, 0.0, 5.0]), "right", None, 0.0)  # 83 degrees up
+    assert heldout_status(ByElevation, episodes + [steep]).per_episode == [IN_REGION, IN_REGION, NEVER_SEEN]
+
 
 def test_the_anywhere_experiment_checks_on_val360_and_a_test_split_is_refused(tmp_path):
     exp = load_experiment("anywhere")
