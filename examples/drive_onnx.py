@@ -42,12 +42,17 @@ feeds = {"target": np.array([args.target]), "hand": np.eye(len(order))[[order.in
 if "context" in inputs:  # no distractors: every slot empty
     feeds["context"] = np.zeros([1] + inputs["context"]["shape"][1:])
     feeds["context_mask"] = np.zeros([1] + inputs["context_mask"]["shape"][1:])
+if "withdrawn" in inputs:  # the target stands throughout
+    feeds["withdrawn"] = np.zeros((1, 1))
+RISE_S = 0.75  # a policy told its tempo: the rise asked of it (s)
 tip = model.site(f"{hand}_fingertip").id
 path = [data.site_xpos[tip].copy()]
 for step in range(steps):
     feeds["qpos"], feeds["qvel"] = data.qpos[None].copy(), data.qvel[None].copy()
     if "phase" in inputs:
         feeds["phase"] = np.array([[min(step * control["control_dt_s"] / args.seconds, 1.0)]])
+    if "tempo" in inputs:  # the asked rise, and the time since the target appeared over it
+        feeds["tempo"] = np.array([[RISE_S, min(step * control["control_dt_s"] / RISE_S, 2.0)]])
     action = session.run(["action"], feeds)[0][0]
     data.ctrl[:] = np.clip(rest + np.clip(action, -1, 1) * half, lo - margin, hi + margin)  # PD targets
     for _ in range(control["substeps"]):

@@ -164,7 +164,9 @@ def state_graph_follows_the_env(policy, sidecar, steps=30):
             feeds = {"qpos": np.array(phys.qpos), "qvel": np.array(phys.qvel), "target": env.target,
                      "hand": np.eye(2)[env.hand], "phase": np.minimum(k * env.control_dt / 1.0, 1.0) * np.ones((2, 1)),
                      "context": env.context if env.n_context else None,
-                     "context_mask": env.context_mask.astype(float) if env.n_context else None}
+                     "context_mask": env.context_mask.astype(float) if env.n_context else None,
+                     "withdrawn": (~env.target_present()).astype(float)[:, None],
+                     "tempo": np.stack([env.rise, env.stroke_clock()], axis=1)}
             action, built = session.run(None, {n: np.asarray(feeds[n], np.float64) for n in names})
             worst_obs = max(worst_obs, float(np.abs(built - obs).max()))
             expected = policy.act(obs)
@@ -188,6 +190,25 @@ def test_the_state_graph_takes_distractors_and_phase(name, tmp_path):
     _, sidecar = export_onnx(policy, tmp_path / f"{name}.onnx")
     inputs = json.loads(sidecar.read_text())["state_graph"]["inputs"]
     assert ("context" in inputs) == (name == "context") and ("phase" in inputs) == (name == "dm4")
+    obs, action = state_graph_follows_the_env(policy, sidecar, steps=10)
+    assert obs < 1e-5 and action < 1e-4
+
+
+def test_the_state_graph_takes_the_withdrawal_and_the_tempo(tmp_path):
+    """A policy told its target's withdrawal and its tempo (a tiny one, trained here): the state graph takes both."""
+    from test_rl_trainer import checked_trainer, tiny
+
+    from deixis.experiments import Experiment
+
+    d = tiny("amp", 2).to_dict()
+    d["sim"]["observation"] = {"observe_withdrawal": True, "observe_tempo": True, "tempo_scale": 3.0,
+                               "withdrawn_cue": 5.0}
+    d["sim"]["reward"] = {"w_tempo": 0.5}
+    checked_trainer(Experiment.from_dict(d), tmp_path / "run").train()
+    policy = load_policy(tmp_path / "run" / "policy.pt")
+    assert list(policy.obs_layout)[-2:] == ["target_withdrawn", "tempo"]
+    _, sidecar = export_onnx(policy, tmp_path / "told.onnx")
+    assert list(json.loads(sidecar.read_text())["state_graph"]["inputs"])[-2:] == ["withdrawn", "tempo"]
     obs, action = state_graph_follows_the_env(policy, sidecar, steps=10)
     assert obs < 1e-5 and action < 1e-4
 

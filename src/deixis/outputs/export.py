@@ -126,9 +126,12 @@ def _hinge_mat(terms, angle):
     return eye + torch.sin(angle)[:, None, None] * k + (1 - torch.cos(angle))[:, None, None] * k2
 
 
-def state_observation_module(config, with_phase: bool, context_objects: int, aim: bool):
-    """A torch module: raw MuJoCo state (qpos, qvel, target, one-hot hand[, phase][, context, mask]) -> the
-    policy's observation, as ``PointingVecEnv._observe`` builds it from MuJoCo's kinematics.
+def state_observation_module(config, with_phase: bool, context_objects: int, aim: bool, withdrawal: bool = False,
+                             tempo: bool = False):
+    """A torch module: raw MuJoCo state (qpos, qvel, target, one-hot hand[, phase][, context, mask][, withdrawn]
+    [, tempo]) -> the policy's observation, as ``PointingVecEnv._observe`` builds it from MuJoCo's kinematics
+    (``withdrawn``: 0 / 1, scaled by ``withdrawn_cue``; ``tempo``: the asked rise and the stroke's clock, scaled
+    by ``tempo_scale``).
 
     Kinematics as MuJoCo's ``mj_kinematics`` (every hinge of this humanoid sits at its body's origin): a body's
     rotation is its parent's times its own offset rotation times its hinges' in order, its origin its parent's
@@ -161,9 +164,12 @@ def state_observation_module(config, with_phase: bool, context_objects: int, aim
         return (rot @ (v if v.dim() == 2 else v.expand(rot.shape[0], 3))[..., None])[..., 0]
 
     class StateObservation(nn.Module):
-        def forward(self, qpos, qvel, target, hand, *extra):  # extra: [phase][, context, context_mask]
-            phase = extra[0] if with_phase else None
-            context, context_mask = extra[-2:] if context_objects else (None, None)
+        def forward(self, qpos, qvel, target, hand, *extra):  # extra: in state_inputs' order after hand
+            extra = list(extra)
+            phase = extra.pop(0) if with_phase else None
+            context, context_mask = (extra.pop(0), extra.pop(0)) if context_objects else (None, None)
+            withdrawn = extra.pop(0) if withdrawal else None
+            told = extra.pop(0) if tempo else None
             n = qpos.shape[0]
             pos, rot, lin, ang = [], [], [], []
             for b in range(nb):
@@ -223,6 +229,10 @@ def state_observation_module(config, with_phase: bool, context_objects: int, aim
                 length = torch.linalg.norm(vectors, dim=-1, keepdim=True)
                 units = torch.where(length > 1e-9, vectors / torch.clamp(length, min=1e-9), torch.zeros_like(vectors))
                 parts.append(frame(units).reshape(n, -1))
+            if withdrawal:
+                parts.append(config.observation.withdrawn_cue * withdrawn)
+            if tempo:
+                parts.append(config.observation.tempo_scale * told)
             return torch.cat(parts, 1)
 
     return StateObservation()
@@ -236,9 +246,11 @@ def _state_graph_module(policy, config):
     from deixis.sim.observations import observation_layout
 
     layout = policy.obs_layout
-    observe = state_observation_module(config, "phase" in layout, config.context.context_objects or 0, "aim" in layout)
+    flags = ("phase" in layout, config.context.context_objects or 0, "aim" in layout, "target_withdrawn" in layout,
+             "tempo" in layout)
+    observe = state_observation_module(config, *flags)
     actor = _graph_module(policy)
-    assert list(observation_layout("phase" in layout, config.context.context_objects or 0, "aim" in layout)) == list(layout)
+    assert list(observation_layout(*flags)) == list(layout)
 
     class StatePolicy(nn.Module):
         def __init__(self) -> None:
@@ -259,6 +271,10 @@ def state_inputs(policy, config) -> list[str]:
         names.append("phase")
     if config.context.context_objects:
         names += ["context", "context_mask"]
+    if "target_withdrawn" in policy.obs_layout:
+        names.append("withdrawn")
+    if "tempo" in policy.obs_layout:
+        names.append("tempo")
     return names
 
 
@@ -334,7 +350,10 @@ def describe(policy, onnx_name: str) -> dict[str, Any]:
                     "phase": (["batch", 1], "control steps taken x control_dt / episode seconds, clipped to [0, 1]"),
                     "context": (["batch", config.context.context_objects, 3], "distractors, world frame (m)"),
                     "context_mask": (["batch", config.context.context_objects], "1 for a distractor in its slot, 0 for an "
-                                                                       "empty slot")}
+                                                                       "empty slot"),
+                    "withdrawn": (["batch", 1], "1 once the target is withdrawn (the cue to retract), else 0"),
+                    "tempo": (["batch", 2], "the rise asked (s), then the stroke's clock: seconds since the movement "
+                                            "toward the target began over that rise, clipped to [0, 2]")}
     rest = h.qpos(*h.standing_root(), h.rest_pose())
     return {
         "format": SIDECAR_FORMAT, "version": SIDECAR_VERSION,
@@ -460,7 +479,7 @@ def _export_state_graph(policy, config, path: Path, info: dict) -> None:
     names = state_inputs(policy, config)
     k = config.context.context_objects or 0
     shapes = {"qpos": (1, 35), "qvel": (1, 34), "target": (1, 3), "hand": (1, 2), "phase": (1, 1),
-              "context": (1, k, 3), "context_mask": (1, k)}
+              "context": (1, k, 3), "context_mask": (1, k), "withdrawn": (1, 1), "tempo": (1, 2)}
     example = tuple(torch.zeros(shapes[n], dtype=torch.float64) for n in names)
     example[0][:, 3] = 1.0  # a unit quaternion
     example[3][:, 0] = 1.0
