@@ -68,3 +68,21 @@ def test_evaluate_group_targets_writes_the_tables(tmp_path):
                           str(tmp_path / "x")], capture_output=True, text=True)
     assert bad.returncode != 0 and "--group-targets must be between 1 and 500" in bad.stderr
     assert "Traceback" not in bad.stderr and not (tmp_path / "x").exists()
+
+
+@pytest.mark.slow  # 8 s: two files of one experiment, on other targets
+def test_two_files_of_one_experiment_keep_their_own_rows_and_another_seed_draws_other_targets(tmp_path):
+    import shutil
+
+    from deixis.rl.policy import policy_path
+
+    for name in ("a.pt", "b.pt"):
+        shutil.copy(policy_path("dm4"), tmp_path / name)
+    out = tmp_path / "ev"
+    run = subprocess.run([sys.executable, "-m", "deixis.cli", "evaluate", str(tmp_path / "a.pt"), str(tmp_path / "b.pt"),
+                          "--group-targets", "2", "--group-seed", "7", "--out", str(out)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    results = json.loads((out / "groups.json").read_text())["results"]
+    assert sorted(results) == ["dm4 [a.pt]", "dm4 [b.pt]"]  # one row each, not one overwriting the other
+    assert results["dm4 [a.pt]"]["seed"] == 7 and "dm4 [b.pt]: median" in (out / "groups.md").read_text()
+    assert group_targets("quadrant", 2, seed=7)[0][1].tolist() != group_targets("quadrant", 2)[0][1].tolist()

@@ -36,6 +36,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--group-targets", type=int, default=None, metavar="N",
                    help="also measure precision per region on N seeded GENERATED targets per region (quadrants; "
                         "elevation bands and sides for a sphere split), with the apex posture: groups.json, groups.md")
+    p.add_argument("--group-seed", type=int, default=None, metavar="S",
+                   help="seed of --group-targets' targets (default: 0; another seed for a decision that must not "
+                        "see the targets a candidate was chosen on)")
     p.add_argument("--viewpoint", choices=tuple(VIEWPOINTS), default=None,
                    help=f"the viewpoint of Table V's per-observer rows for --referential (default: "
                         f"{DEFAULT_VIEWPOINT}; the worst case reads from every viewpoint)")
@@ -97,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
             result.paths.update(paths)
         if args.group_targets is not None:
             result.paths.update(_write_groups(policies, result.episodes, args.selection, args.group_targets, stage,
-                                              ds.synthetic, args.ray))
+                                              ds.synthetic, args.ray, args.group_seed or 0))
     result.paths = {kind: out / Path(path).relative_to(stage) for kind, path in result.paths.items()}
     print(result.paths["markdown"].read_text())
     if "groups_md" in result.paths:
@@ -112,18 +115,23 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _write_groups(policies, episodes, selection: str, per_group: int, out, synthetic: bool,
-                  ray_address: str | None = None) -> dict:
-    """Per-region precision on generated targets (``deixis.evaluation.groups``): groups.json and groups.md."""
+                  ray_address: str | None = None, seed: int = 0) -> dict:
+    """Per-region precision on generated targets (``deixis.evaluation.groups``): groups.json and groups.md, a
+    policy's rows named as in the other tables (two files of one experiment by their file names)."""
     import json
+    from dataclasses import replace
 
     from deixis.evaluation.groups import grouping_for, groups_markdown, precision_by_group
+    from deixis.evaluation.runner import row_names
     from deixis.fileio import write_text_atomic
     from deixis.parallel import each
 
     grouping = grouping_for(selection)
-    print(f"precision per {grouping}: {per_group} generated targets per region, {len(policies)} policies")
-    results = each(lambda p: precision_by_group(p, grouping, per_group, references=episodes), policies, ray_address,
-                   "precision per region of", [p.name for p in policies])
+    names = row_names(policies)
+    print(f"precision per {grouping}: {per_group} generated targets per region (seed {seed}), {len(policies)} policies")
+    results = each(lambda p: precision_by_group(p, grouping, per_group, seed=seed, references=episodes), policies,
+                   ray_address, "precision per region of", names)
+    results = [replace(r, policy=name) for r, name in zip(results, names)]
     data = {"format": "deixis-groups", "format_version": 1, "split_of_references": selection,
             "results": {r.policy: r.to_dict() for r in results}}
     paths = {"groups": out / "groups.json", "groups_md": out / "groups.md"}
