@@ -144,3 +144,11 @@ def test_info_of_a_bundled_policy_gives_its_recipes_spread_over_seeds(capsys):
     assert r_max["n"] == spread["seeds"] >= 3 and r_max["ci95"][0] < r_max["mean"] < r_max["ci95"][1]
     rc, out, _ = run_cli(capsys, "info", "amp-fr")
     assert rc == 0 and "this seed only: the recipe's spread over seeds is not measured yet" in out
+
+
+def test_info_of_a_warm_started_policy_says_what_it_started_from_and_how_its_targets_were_drawn(capsys):
+    rc, out, _ = run_cli(capsys, "info", "anywhere-sphere")
+    assert rc == 0
+    assert "experiment anywhere-sphere (trained as anywhere-sphere-elevation" in out
+    assert "started    from policy anywhere-sphere (4,300,800 samples, sha256 3d9f4e16cfc67547)" in out
+    assert "elevation -75..75 deg from the eye" in out

@@ -102,7 +102,8 @@ def policy_lines(policy, bundled: str | None = None) -> list[str]:
     meta = policy.meta
     sim = recorded(meta.get("sim_config", {}))  # what the file recorded, flat or by section
     record = meta.get("training")
-    lines = [f"  experiment {meta.get('experiment', '?')}",
+    lines = [f"  experiment {meta.get('experiment', '?')}"
+             + (f" (trained as {meta['trained_as']})" if meta.get("trained_as") else ""),
              f"  trained    {meta.get('samples', '?'):,} samples, {meta.get('iterations', '?')} iterations, "
              f"{meta.get('wall_seconds', '?')} s, seed {meta.get('seed', '?')}"]
     goal = f"{sim.get('target_source', '?')} targets"
@@ -111,7 +112,10 @@ def policy_lines(policy, bundled: str | None = None) -> list[str]:
     elif sim.get("target_source") == "space":
         (a0, a1), (d0, d1), (h0, h1) = (sim.get(k, ("?", "?")) for k in (
             "target_azimuth_deg", "target_distance", "target_height"))
-        goal += (f" anywhere: azimuth {a0:g}..{a1:g} deg, distance {d0:g}-{d1:g} m, height {h0:g}-{h1:g} m, "
+        elevation = sim.get("target_elevation_deg") or ()
+        spread = (f"elevation {elevation[0]:g}..{elevation[1]:g} deg from the eye" if elevation else
+                  f"height {h0:g}-{h1:g} m")
+        goal += (f" anywhere: azimuth {a0:g}..{a1:g} deg, distance {d0:g}-{d1:g} m, {spread}, "
                  f"{sim.get('clip_target_fraction', 0):.0%} of them the clips' own")
     if sim.get("target_jitter"):
         goal += f", jittered in a {sim['target_jitter']:g} m cube"
@@ -128,6 +132,8 @@ def policy_lines(policy, bundled: str | None = None) -> list[str]:
     lines += [
         f"  record     {record.get('note', 'written by the trainer')}",
         f"  command    {record.get('command', '?')}",
+        *([f"  started    from policy {start.get('policy', '?')} ({start.get('samples', 0):,} samples, sha256 "
+           f"{str(start.get('sha256', '?'))[:16]})"] if (start := record.get("init_policy")) else []),
         f"  code       deixis {env.get('deixis', '?')}, git {env.get('git_commit', '?')}",
         f"  dataset    {data.get('name', '?')} ({'synthetic' if data.get('synthetic') else 'recorded'}, generator "
         f"version {data.get('generator_version', '-')}), {data.get('content_hash', '?')}",
