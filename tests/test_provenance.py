@@ -207,7 +207,8 @@ def test_bundled_policies_say_what_they_were_checked_on():
             assert record["eval_split"] == "test" and summary["heldout_split"] == "test", name
             assert "reconstructed" in record["note"], name
         else:  # trained since: the trainer wrote the record, and the check never saw a test split
-            assert record["eval_split"] in ("val", "val360") and summary["heldout_split"] == record["eval_split"], name
+            assert record["eval_split"] in ("val", "val360", "val_sphere"), name
+            assert summary["heldout_split"] == record["eval_split"], name
             commit = record["environment"]["git_commit"]
             # A run started from uncommitted source must say which commit holds what it trained with.
             assert commit and (not commit.endswith("+dirty") or "committed as" in record.get("note", "")), name

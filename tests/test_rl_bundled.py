@@ -41,6 +41,11 @@ def test_a_bundled_policys_old_reward_keys_load_silently_as_their_new_names(name
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         config = SimConfig.from_stored(stored)
+    if "reward" in stored:  # written since the config was nested: its keys are today's names
+        assert config.reward.w_style == stored["reward"]["w_style"]
+        assert config.reward.w_task == stored["reward"]["w_task"]
+        assert config.tracking_weight == stored["reward"]["w_tracking"]
+        return
     weight = stored.get("w_imitation", 0.7)  # the day's default where the file left it out
     if stored["mode"] == "amp":
         assert (config.reward.w_style, config.tracking_weight) == (weight, stored.get("w_tracking", 0.0))
