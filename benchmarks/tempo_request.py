@@ -2,7 +2,9 @@
 toward every held-out target of a split for the recorded movement's duration, and its rollout is read as
 `deixis evaluate --kinematics` reads it (the segmenter's rise, foot to foot; peak wrist speed; when the speed
 peaks within the rise; the stroke, to 5 % of the peak speed, leaves out the corrections a rise counts). Each row gives the median achieved rise, its ratio to the asked one and the share of
-movements within 15 % of it, beside the recordings of the same movements. Deterministic rollouts, one MuJoCo
+movements within 15 % of it, and how far the policy still points off when the asked rise has passed (median
+angle under its rule; the schedule it was paid on is at 0 there) and at its best moment, beside the recordings
+of the same movements. Deterministic rollouts, one MuJoCo
 and one torch thread. Writes the table and a JSON.
 
     .venv/bin/python benchmarks/tempo_request.py POLICY [--split val360] [--rises 0.5,0.75,1.0,1.25,1.5]
@@ -60,7 +62,7 @@ def main() -> None:
     table = {"recordings": {**stats(recorded.rows), "found": recorded.found}}
     print(f"{policy.name} on {args.split} ({len(episodes)} movements; trained on rises {low:g}-{high:g} s)")
     print(f"{'asked rise':>10} | {'rise, median':>12} | {'ratio':>5} | {'within 15 %':>11} | {'stroke':>6} | "
-          f"{'peak m/s':>8} | {'peak at':>7} | found")
+          f"{'peak m/s':>8} | {'peak at':>7} | {'off at rise':>11} | {'best':>5} | found")
     for rise in rises:
         try:
             roll = rollout_from_rest(policy, targets, hands, durations, steps, rise=np.full(len(episodes), rise))
@@ -71,16 +73,21 @@ def main() -> None:
         achieved = np.array([r["rise_time_s"] for r in rows if r], float)
         within = float(np.mean(np.abs(achieved / rise - 1.0) <= WITHIN)) if len(achieved) else 0.0
         s = stats(rows)
+        angles = np.degrees(roll.angles)
+        at_rise = np.clip(np.round(rise / roll.dt).astype(int), 0, steps)  # the step the asked rise ends on
+        off_at_rise = float(np.nanmedian(angles[np.arange(len(episodes)), at_rise]))
+        best = float(np.median([np.nanmin(angles[i, : steps[i] + 1]) for i in range(len(episodes))]))
         table[f"{rise:g}"] = {**s, "asked_s": rise, "ratio_median": float(np.median(achieved) / rise),
                               "within_15pct": within, "found": int(len(achieved)), "fell": int(roll.fell.sum()),
-                              "inside_training": bool(low - 1e-9 <= rise <= high + 1e-9)}
+                              "inside_training": bool(low - 1e-9 <= rise <= high + 1e-9),
+                              "angle_at_rise_deg_median": off_at_rise, "angle_best_deg_median": best}
         print(f"{rise:>10.2f} | {np.median(achieved):>12.2f} | {np.median(achieved) / rise:>5.2f} | {within:>11.0%} | "
               f"{s['stroke_time_s']['median']:>6.2f} | {s['peak_speed_m_s']['mean']:>8.2f} | "
-              f"{s['peak_fraction']['median']:>7.2f} | {len(achieved)}")
+              f"{s['peak_fraction']['median']:>7.2f} | {off_at_rise:>10.1f}° | {best:>4.1f}° | {len(achieved)}")
     rec = table["recordings"]
     print(f"{'recordings':>10} | {rec['rise_time_s']['median']:>12.2f} | {'':>5} | {'':>11} | "
           f"{rec['stroke_time_s']['median']:>6.2f} | {rec['peak_speed_m_s']['mean']:>8.2f} | "
-          f"{rec['peak_fraction']['median']:>7.2f} | {rec['found']}")
+          f"{rec['peak_fraction']['median']:>7.2f} | {'':>11} | {'':>5} | {rec['found']}")
     out = Path(args.out or ROOT / f"benchmarks/results/tempo_request_{policy.name}.json")
     write_text_atomic(out, json.dumps({"policy": policy.name, "split": args.split, "rises_trained_s": [low, high],
                                        "command": f"benchmarks/tempo_request.py {args.policy} --split {args.split} "
