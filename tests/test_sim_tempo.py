@@ -12,7 +12,7 @@ from deixis import cli
 from deixis.errors import DeixisError
 from deixis.evaluation.protocol import DEFAULT_RISE_S, policy_env
 from deixis.sim import PointingVecEnv, SimConfig
-from deixis.sim import rewards as rw
+from deixis.motion.profiles import minimum_jerk
 from deixis.sim.demo_clips import pointing_clip
 
 TARGET = [1.2, -0.6, 1.3]
@@ -27,10 +27,10 @@ def clips():
 
 def test_minimum_jerk_runs_from_0_to_1_with_its_speed_peaking_half_way():
     tau = np.linspace(0.0, 1.0, 2001)
-    s = rw.minimum_jerk(tau)
-    assert s[0] == 0.0 and s[-1] == pytest.approx(1.0) and rw.minimum_jerk(np.array([1.7]))[0] == 1.0
+    s = minimum_jerk(tau)
+    assert s[0] == 0.0 and s[-1] == pytest.approx(1.0) and minimum_jerk(np.array([1.7]))[0] == 1.0
     assert tau[np.argmax(np.gradient(s, tau))] == pytest.approx(0.5, abs=1e-3)
-    assert rw.minimum_jerk(np.array([0.25]))[0] == pytest.approx(10 / 64 - 15 / 256 + 6 / 1024)
+    assert minimum_jerk(np.array([0.25]))[0] == pytest.approx(10 / 64 - 15 / 256 + 6 / 1024)
 
 
 def test_the_policy_is_told_its_rise_and_the_strokes_clock(clips):
@@ -53,7 +53,7 @@ def test_the_tempo_term_pays_the_schedule_through_the_rise_and_the_task_only_aft
     for step in range(1, 50):
         _, reward, _, _, info = env.step(np.zeros((2, 28)))
         t = step / 30.0
-        scheduled = start * (1.0 - rw.minimum_jerk(t / np.array([0.6, 1.2])))
+        scheduled = start * (1.0 - minimum_jerk(t / np.array([0.6, 1.2])))
         expected = np.exp(-0.5 * ((info["pointing_angle"] - scheduled) / math.radians(15.0)) ** 2)
         np.testing.assert_allclose(info["reward_tempo"], expected, rtol=1e-6)
         during = t < np.array([0.6, 1.2]) - 1e-9

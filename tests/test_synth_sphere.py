@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from deixis.pointing import ELEVATION_BANDS, elevation_band, elevation_deg
-from deixis.synth.kinematics import min_jerk, skewed_peak, skewed_stroke, stroke_profile
+from deixis.motion.profiles import minimum_jerk
+from deixis.synth.kinematics import skewed_peak, skewed_stroke, stroke_profile
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +39,7 @@ def test_a_skewed_stroke_peaks_where_asked_and_starts_and_ends_at_rest(peak_at):
 
 def test_the_symmetric_stroke_is_minimum_jerk_to_the_bit_and_the_skewed_formula_agrees_near_it():
     tau = np.linspace(0, 1, 501)
-    assert np.array_equal(stroke_profile(tau, 1.0, 0.5), min_jerk(tau))
+    assert np.array_equal(stroke_profile(tau, 1.0, 0.5), minimum_jerk(tau))
     assert skewed_peak(0.5) == 1.875
     for bell in (1.0, 0.6):  # the general formula, just off 0.5, meets the published one (cruise included)
         assert np.abs(stroke_profile(tau, bell, 0.5 + 1e-9) - stroke_profile(tau, bell, 0.5)).max() < 1e-6

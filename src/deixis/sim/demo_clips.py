@@ -12,7 +12,7 @@ import numpy as np
 
 from deixis.body import humanoid
 from deixis.motion.clip import MotionClip, Movement, Target
-from deixis.sim.rewards import minimum_jerk
+from deixis.motion.profiles import minimum_jerk
 
 
 def pointing_pose(hand: str = "right", elevation: float = 1.3, abduction: float = 0.3) -> np.ndarray:

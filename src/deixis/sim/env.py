@@ -23,6 +23,7 @@ from deixis.body import HANDS, Pose, humanoid
 from deixis.context import cluttered_scene, make_scene
 from deixis.errors import DeixisError
 from deixis.motion.clip import MotionClip
+from deixis.motion.profiles import minimum_jerk
 from deixis.pointing import pointing_angle, rest_eye
 from deixis.sim import rewards as rw
 from deixis.sim.amp import AMP_FEATURE_DIM, KEY_BODY_INDICES, amp_features
@@ -409,7 +410,7 @@ class PointingVecEnv(VectorEnv):
             legible = combine([rw.legibility_from_angles(r, self.context_mask) for r in readings], axis=0)
             extra["reward_legibility"] = legible
         if cfg.reward.w_tempo > 0:
-            scheduled = self.stroke_from * (1.0 - rw.minimum_jerk(since / self.rise))
+            scheduled = self.stroke_from * (1.0 - minimum_jerk(since / self.rise))
             extra["reward_tempo"] = rw.precision_reward(angle - scheduled, cfg.reward.tempo_sd_deg)
         if gone is not None:
             wrist = kin.body_pos[np.arange(n), self._wrist[self.hand]] - kin.body_pos[:, 0]

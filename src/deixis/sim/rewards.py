@@ -67,14 +67,6 @@ def rest_reward(wrist: np.ndarray, rest_wrist: np.ndarray, scale: float) -> np.n
     return np.exp(-scale * np.sum((wrist - rest_wrist) ** 2, axis=-1))
 
 
-def minimum_jerk(tau: np.ndarray) -> np.ndarray:
-    """The minimum-jerk position profile 10 t^3 - 15 t^4 + 6 t^5 of the stroke's clock ``tau`` (clipped to [0, 1]):
-    0 to 1 with zero speed and acceleration at both ends, the speed peaking at half the stroke (Flash & Hogan
-    1985)."""
-    tau = np.clip(tau, 0.0, 1.0)
-    return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
-
-
 def precision_reward(angle: np.ndarray, sd_deg: float) -> np.ndarray:
     """exp(-(angle / sd)^2 / 2) of pointing angles (rad): 1 on target, steepest at ``sd_deg`` off."""
     return np.exp(-0.5 * (np.asarray(angle) / np.radians(sd_deg)) ** 2)

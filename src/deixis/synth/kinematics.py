@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from deixis.body import humanoid, wrist_positions
+from deixis.motion.profiles import minimum_jerk
 
 MIN_JERK_PEAK = 1.875  # peak / mean speed of a minimum-jerk stroke
 PATH_SAMPLES = 64  # points along a joint-space path used to measure its hand path
@@ -26,11 +27,6 @@ HOVER_SHARE = 0.15  # the hovering pose stops this share of the joint-space way 
 MIN_HOVER_TIME = 0.12  # s
 MAX_HOVER_TIME = 0.6  # s: longer, and the slow sub-movement would pass for a hold
 MIN_HOLD = 0.45  # s
-
-
-def min_jerk(x: np.ndarray) -> np.ndarray:
-    x = np.clip(x, 0.0, 1.0)
-    return x**3 * (10.0 - 15.0 * x + 6.0 * x * x)
 
 
 def _beta_exponents(peak_at: float) -> tuple[float, float]:
@@ -43,9 +39,9 @@ def _beta_exponents(peak_at: float) -> tuple[float, float]:
 
 def skewed_stroke(x: np.ndarray, peak_at: float) -> np.ndarray:
     """Progress in [0, 1] of a stroke whose speed tau^a (1 - tau)^b peaks at ``peak_at`` of its duration (the
-    regularised incomplete beta function); ``peak_at`` = 0.5 is exactly ``min_jerk``."""
+    regularised incomplete beta function); ``peak_at`` = 0.5 is exactly ``minimum_jerk``."""
     if peak_at == 0.5:
-        return min_jerk(x)
+        return minimum_jerk(x)
     from scipy.special import betainc
 
     a, b = _beta_exponents(peak_at)
@@ -73,9 +69,9 @@ def stroke_profile(tau: np.ndarray, bell: float = 1.0, peak_at: float = 0.5) -> 
         half = bell / 2.0
         cruise = 1.0 - bell
         total = bell / 2.0 + MIN_JERK_PEAK * cruise + bell / 2.0
-        up = bell * min_jerk(np.minimum(tau, half) / bell)
+        up = bell * minimum_jerk(np.minimum(tau, half) / bell)
         mid = MIN_JERK_PEAK * np.clip(tau - half, 0.0, cruise)
-        down = bell * (min_jerk(0.5 + np.clip(tau - half - cruise, 0.0, half) / bell) - 0.5)
+        down = bell * (minimum_jerk(0.5 + np.clip(tau - half - cruise, 0.0, half) / bell) - 0.5)
         return (up + mid + down) / total
     rise, cruise = bell * peak_at, 1.0 - bell
     at_peak = skewed_stroke(np.array(peak_at), peak_at)
@@ -187,11 +183,11 @@ class MovementPlan:
         out[m] = self.path.main(stroke_profile(t[m] / r1, self.main_bell, self.peak_at))
         if self.hover_time > 0:
             m = (t >= r1) & (t < r2)
-            out[m] = self.path.hover(min_jerk((t[m] - r1) / self.hover_time))
+            out[m] = self.path.hover(minimum_jerk((t[m] - r1) / self.hover_time))
         m = (t >= r2) & (t < h_end)
         out[m] = self.path.apex + self._sway(t[m] - r2)
         m = (t >= h_end) & (t <= end)
-        s = min_jerk((t[m] - h_end) / self.retract_time)[:, None]
+        s = minimum_jerk((t[m] - h_end) / self.retract_time)[:, None]
         out[m] = self.path.apex + s * (self.path.rest - self.path.apex)
         return out
 

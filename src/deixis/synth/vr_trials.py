@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from deixis.motion.profiles import minimum_jerk
+
 #: Marker names as a Unity logger would write them (the analysis recognises these names by default).
 MARKERS = ("HMD", "RightShoulder", "LeftShoulder", "RightElbow", "RightHand", "RightIndexTip")
 RATE = 90.0
@@ -37,11 +39,6 @@ class Trial:
     start: float  # true movement start (s)
     apex: float  # true apex (s)
     corrective: bool = False  # the rise ends with a corrective sub-movement
-
-
-def _min_jerk(s: np.ndarray) -> np.ndarray:
-    s = np.clip(s, 0.0, 1.0)
-    return 10 * s**3 - 15 * s**4 + 6 * s**5
 
 
 def ours_to_unity(p: np.ndarray) -> np.ndarray:
@@ -84,9 +81,10 @@ def make_trials(n: int = 12, seed: int = 0, rate: float = RATE, jitter: float = 
         t = times - rest_t
         if corrective:
             main = 0.75 * rise
-            prog = np.where(t < main, 0.92 * _min_jerk(t / main), 0.92 + 0.08 * _min_jerk((t - main) / (rise - main)))
+            prog = np.where(t < main, 0.92 * minimum_jerk(t / main),
+                            0.92 + 0.08 * minimum_jerk((t - main) / (rise - main)))
         else:
-            prog = _min_jerk(t / rise)
+            prog = minimum_jerk(t / rise)
         bow = 0.06 * np.sin(np.pi * np.clip(prog, 0, 1))
         sway = 0.002 * np.sin(2 * np.pi * 0.5 * times + rng.uniform(0, 6.28))[:, None] * np.array([1.0, 0.6, 0.3])
         sway = sway * (t > rise)[:, None]
