@@ -266,10 +266,11 @@ class PointingVecEnv(VectorEnv):
         self.own_target[ids] = False  # the clip's recorded movement no longer goes to this target
         if hand is not None:
             self.hand[ids] = HANDS.index(hand)
-        self._start_strokes(ids, np.ones(len(ids), dtype=bool))
+        kin = self._kinematics(ids)
+        self._start_strokes(ids, np.ones(len(ids), dtype=bool), kin)
         if self.n_context:
             self._draw_context(ids, {})
-        self._observe(self._kinematics(ids), ids)
+        self._observe(kin, ids)
         return self._obs.copy()
 
     def withdraw(self, ids: np.ndarray | None = None) -> np.ndarray:
@@ -481,6 +482,7 @@ class PointingVecEnv(VectorEnv):
             rows = ref.frames(clip[from_ref], start_time[from_ref])
             qpos[from_ref], qvel[from_ref] = ref.qpos[rows], ref.qvel[rows]
         self.physics.set_state(ids, qpos, qvel, qpos[:, 7:])
+        kin = self._kinematics(ids)  # the start state's, for the stroke's start and the first observation
 
         # Episode clock and length.
         self.clip_id[ids] = clip
@@ -506,14 +508,14 @@ class PointingVecEnv(VectorEnv):
                 self.rise[ids] = rise
             else:
                 self.rise[ids] = rng.uniform(*cfg.goal.rise_s, size=n)
-            self._start_strokes(ids, self.movement_start[ids] >= 0.0)
+            self._start_strokes(ids, self.movement_start[ids] >= 0.0, kin)
         elif "rise" in options:
             raise DeixisError("reset option rise given, but sim.observation.observe_tempo is false (the policy is "
                               "not told a tempo)")
         if self.n_context:  # after the goal, so that the goals drawn per seed match a context-free env's
             self._draw_context(ids, options)
         self.withdraw_at[ids] = self._draw_withdrawal(ids, clip, start_time, own_target, options)
-        self._observe(self._kinematics(ids), ids)
+        self._observe(kin, ids)
         if cfg.mode == "amp":
             self._amp_history[ids] = np.nan_to_num(self.current_amp_features(ids))[:, None, :]
 
@@ -569,9 +571,9 @@ class PointingVecEnv(VectorEnv):
                 hand = np.where(clip_hand >= 0, clip_hand, hand)
         return target, hand, from_clip & (clip >= 0)
 
-    def _start_strokes(self, ids: np.ndarray, seen: np.ndarray) -> None:
-        """Note where the strokes of envs ``ids`` begin: the pointing angle now, and whether it is their start."""
-        kin = self._kinematics(ids)
+    def _start_strokes(self, ids: np.ndarray, seen: np.ndarray, kin: Kinematics) -> None:
+        """Note where the strokes of envs ``ids`` (their kinematics ``kin``) begin: the pointing angle now, and
+        whether it is their start."""
         origin, tip = self._ray(kin, ids)
         self.stroke_from[ids] = pointing_angle(origin, tip, self.target[ids])
         self.stroke_seen[ids] = seen
