@@ -18,7 +18,7 @@ from deixis.motion.clip import MotionClip
 from deixis.pointing import (QUADRANTS, RULES, pointing_angle, pointing_reward, pose_pointing_angle, quadrant,
                              rest_eye, rule_label)
 from deixis.sim import SimConfig
-from deixis.sim.config import CONTROL_HZ, recorded  # CONTROL_HZ: the one source of the control rate
+from deixis.sim.config import CONTROL_HZ, GoalConfig, recorded  # CONTROL_HZ: the one source of the control rate
 from deixis.sim.goals import in_elevation_space, in_space
 from deixis.stats import mean_sd, robust_stats
 
@@ -326,7 +326,7 @@ def observes_tempo(policy: Policy) -> bool:
 
 def trained_rise_s(policy: Policy) -> tuple[float, float]:
     """The requested rises (s) a policy told its tempo trained on (``sim.goal.rise_s``)."""
-    low, high = recorded(policy.sim_config).get("rise_s", (0.5, 1.5))
+    low, high = recorded(policy.sim_config).get("rise_s", GoalConfig.rise_s)  # the default where not recorded
     return float(low), float(high)
 
 
