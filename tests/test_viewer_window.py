@@ -196,8 +196,10 @@ def test_view_clip_plays_a_generated_file_with_its_own_status_and_keys(display, 
     from deixis import cli
 
     clip = tmp_path / "that.npz"
+    # Longer than the 6 s the window plays, so that the clip's loop never brings its rest (no target yet) back
+    # under the last shot: with the default 2.4 s it did whenever the first pictures took 2 s to come.
     assert cli.main(["generate", "--target", *map(str, TARGET), "--apex-at", "1.0", "--policy", "anywhere",
-                     "--out", str(clip)]) == 0
+                     "--duration", "8", "--out", str(clip)]) == 0
     summary, shots, text = run_view(display, ["--clip", clip, "--seconds", "6"], [1.0], tmp_path)
     assert CLIP_KEY_HELP in text
     assert summary["keys"] == ["Space", "Backspace", "Tab / Shift+Tab"]  # no targets or hands to pick
