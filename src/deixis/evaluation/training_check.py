@@ -12,7 +12,12 @@ Two parts:
     ``RETRACT_WITHDRAW_S`` after the start, the share of movements whose pointing wrist is within
     ``REST_RADIUS_M`` of rest within ``RETRACT_WITHIN_S`` (issue "Move like a person"'s goal, as
     ``benchmarks/whole_gesture.py`` reads it), and the median closest approach. A retraction comes and goes
-    over training while the pointing holds (design D31), so the trainer's best check is chosen on it first.
+    over training while the pointing holds (design D31), so the trainer's best check is chosen on it first;
+  - for a policy told its tempo, its landing and hold toward the same targets, asked for ``DEFAULT_RISE_S``:
+    the median angle when the asked rise ends, and the median of each movement's largest angle over the
+    ``HOLD_CHECK_S`` after it (landing late, short or drifting all raise it; design D42). The best check of
+    such a policy is chosen on that, since r_max, read at the best moment, cannot tell a landing on time
+    from a creep into the target.
 
 The check looks at ``val``, never at ``test``: whatever is chosen while watching it (settings, checkpoints,
 when to stop) is then chosen on validation movements, and ``test`` stays held out for ``deixis evaluate``.
@@ -26,8 +31,8 @@ import numpy as np
 
 from deixis.dataset.selections import TEST_SPLITS
 from deixis.errors import DeixisError
-from deixis.evaluation.protocol import (REST_RADIUS_M, Policy, control_steps, episodes_from_clips, observes_withdrawal,
-                                        qpos_clip, rollout_from_rest, run_policy)
+from deixis.evaluation.protocol import (DEFAULT_RISE_S, REST_RADIUS_M, Policy, control_steps, episodes_from_clips,
+                                        observes_tempo, observes_withdrawal, qpos_clip, rollout_from_rest, run_policy)
 from deixis.experiments import Experiment
 from deixis.motion.clip import MotionClip
 
@@ -90,6 +95,25 @@ def retraction_check(policy: Policy, heldout: list[MotionClip]) -> dict[str, flo
             "heldout_rest_distance_m": round(float(np.median(closest)), 4)}
 
 
+HOLD_CHECK_S = 1.0  # the issue's hold: 1 s after the apex
+
+
+def hold_check(policy: Policy, heldout: list[MotionClip]) -> dict[str, float]:
+    """A policy told its tempo, from rest toward each of ``heldout``'s targets, asked for ``DEFAULT_RISE_S``: the
+    median pointing angle (degrees, the policy's rule) when the asked rise ends, and the median of each
+    movement's largest angle over the ``HOLD_CHECK_S`` after it (a fall counts as 180)."""
+    eps = episodes_from_clips(heldout)
+    n, end = len(eps), DEFAULT_RISE_S + HOLD_CHECK_S
+    roll = rollout_from_rest(policy, np.stack([ep.target for ep in eps]), [ep.hand for ep in eps], np.full(n, end),
+                             np.full(n, control_steps(end)))
+    angles = np.degrees(roll.angles)
+    at_rise = control_steps(DEFAULT_RISE_S)
+    worst = np.nan_to_num(np.max(angles[:, at_rise:], axis=1), nan=180.0)
+    worst[roll.fell] = 180.0
+    return {"heldout_angle_at_rise_deg": round(float(np.nanmedian(angles[:, at_rise])), 3),
+            "heldout_hold_angle_deg": round(float(np.median(worst)), 3)}
+
+
 def evaluate_policy(policy: TrainedPolicy, clips: list[MotionClip], exp: Experiment, episodes: int = 16,
                     heldout: list[MotionClip] | None = None) -> dict[str, Any]:
     from deixis.sim import PointingVecEnv
@@ -117,6 +141,8 @@ def evaluate_policy(policy: TrainedPolicy, clips: list[MotionClip], exp: Experim
         })
         if observes_withdrawal(policy):
             result.update(retraction_check(policy, heldout))
+        if observes_tempo(policy):
+            result.update(hold_check(policy, heldout))
     return result
 
 

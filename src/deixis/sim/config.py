@@ -160,6 +160,12 @@ class RewardConfig(_Section):
     # schedule over the requested rise (D41).
     w_tempo: float = 0.0
     tempo_sd_deg: float = 10.0
+    # The hold term: w_hold * exp(-(angle / hold_sd_deg)^2 / 2) * exp(-(|v_wrist| / hold_speed_sd)^2 / 2), paid
+    # while the task pays (from the requested rise on for a policy told its tempo): on target and still, so that
+    # a stroke that lands short and creeps in earns less than one that arrives on time and stays (D42).
+    w_hold: float = 0.0
+    hold_sd_deg: float = 5.0
+    hold_speed_sd: float = 0.05  # m/s of the pointing wrist
     # After a withdrawal the task pays w_rest * exp(-rest_scale * |wrist - rest wrist|^2) instead; w_rest None =
     # w_task + w_precision, what pointing pays at most (D31: so much that resting outbid pointing).
     rest_scale: float = 40.0
@@ -176,7 +182,8 @@ class RewardConfig(_Section):
         "end_effector_scale": non_negative(), "com_scale": non_negative(), "w_precision": non_negative(),
         "precision_sd_deg": Range(0.0, 90.0, low_open=True), "task_onset_s": Range(0.0, 10.0),
         "w_legibility": non_negative(), "w_tempo": non_negative(),
-        "tempo_sd_deg": Range(0.0, 90.0, low_open=True), "rest_scale": positive(), "w_rest": non_negative(optional=True),
+        "tempo_sd_deg": Range(0.0, 90.0, low_open=True), "w_hold": non_negative(),
+        "hold_sd_deg": Range(0.0, 90.0, low_open=True), "hold_speed_sd": positive(), "rest_scale": positive(), "w_rest": non_negative(optional=True),
         "rest_fine_scale": positive(optional=True)}
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
         "pointing_variant": REWARD_VARIANTS, "pointing_rule": RULES, "precision_ray": PRECISION_RAYS}

@@ -40,7 +40,7 @@ INIT_CHOICES = ("rsi", "start", "rest")
 REWARD_TERMS = ("reward_pose", "reward_velocity", "reward_end_effector", "reward_com")
 #: The unweighted values of the reward's terms that step reports (deixis.sim.reward_terms's RewardTerm.value).
 LOGGED_VALUES = ("reward_imitation", "reward_pointing", "reward_legibility", "reward_precision", "reward_rest",
-                 "reward_tempo")
+                 "reward_tempo", "reward_hold")
 RESET_OPTIONS = ("init", "clip", "target", "hand", "duration", "context", "withdraw", "rise")
 
 
@@ -413,6 +413,9 @@ class PointingVecEnv(VectorEnv):
         if cfg.reward.w_tempo > 0:
             scheduled = self.stroke_from * (1.0 - minimum_jerk(since / self.rise))
             extra["reward_tempo"] = rw.precision_reward(angle - scheduled, cfg.reward.tempo_sd_deg)
+        if cfg.reward.w_hold > 0:
+            speed = np.linalg.norm(kin.linvel[np.arange(n), self._wrist[self.hand]], axis=-1)
+            extra["reward_hold"] = rw.hold_reward(angle, speed, cfg.reward.hold_sd_deg, cfg.reward.hold_speed_sd)
         if gone is not None:
             wrist = kin.body_pos[np.arange(n), self._wrist[self.hand]] - kin.body_pos[:, 0]
             rel = to_frame(kin.heading, wrist[:, None])[:, 0]

@@ -11,12 +11,13 @@ env reports each step) and its gate g_k (0 or 1 per env). In summing order:
   ``legibility`` ``w_legibility`` x the observer's posterior of the target among the distractors, from the onset;
   ``tempo``      ``w_tempo`` x the tempo term (the pointing angle on a minimum-jerk schedule), through the
                  requested rise of a stroke that began in the episode;
+  ``hold``       ``w_hold`` x on target and still (the pointing wrist's speed), while the task pays (D42);
   ``rest``       ``w_rest`` (default ``w_task`` + ``w_precision``) x the return to rest, once the target is withdrawn;
   ``style``      ``w_style`` x the discriminator's style reward (amp mode): the trainer supplies its value at
                  update time, so the env's reward holds every term but this one.
 
 A term of weight 0 adds nothing and is not computed where it needs work of its own (precision, tempo,
-tracking in amp).
+hold, tracking in amp).
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ def reward_terms(config: SimConfig) -> tuple[RewardTerm, ...]:
               RewardTerm("legibility", c.reward.w_legibility, "reward_legibility", "onset")]
     if c.observation.observe_tempo:
         terms.append(RewardTerm("tempo", c.reward.w_tempo, "reward_tempo", "stroke"))
+    terms.append(RewardTerm("hold", c.reward.w_hold, "reward_hold", "onset"))
     if c.observation.observe_withdrawal:
         terms.append(RewardTerm("rest", c.rest_weight, "reward_rest", "withdrawn"))
     if c.mode == "amp":

@@ -72,6 +72,12 @@ def precision_reward(angle: np.ndarray, sd_deg: float) -> np.ndarray:
     return np.exp(-0.5 * (np.asarray(angle) / np.radians(sd_deg)) ** 2)
 
 
+def hold_reward(angle: np.ndarray, wrist_speed: np.ndarray, sd_deg: float, speed_sd: float) -> np.ndarray:
+    """exp(-(angle / sd)^2 / 2) * exp(-(speed / speed_sd)^2 / 2): on target (angles in rad) and still (the
+    pointing wrist's speed, m/s); either alone earns little."""
+    return precision_reward(angle, sd_deg) * np.exp(-0.5 * (np.asarray(wrist_speed) / speed_sd) ** 2)
+
+
 def reading_angles(pose: Pose, hand_index: np.ndarray, objects: np.ndarray,
                    view: str = DEFAULT_VIEWPOINT, eye_weight: float | None = None) -> np.ndarray:
     """Angles (N, K, rad) between the ``bayes`` observer's reading ray, from viewpoint ``view`` (with its own eye

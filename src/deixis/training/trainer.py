@@ -342,8 +342,9 @@ class Trainer:
         if best is not None:
             result["best_check"] = {k: best.get(k) for k in ("iteration", "samples", "wall_seconds",
                                                              "heldout_r_max", "heldout_split")}
-            if "heldout_retracted" in best:  # what it was chosen on first
-                result["best_check"]["heldout_retracted"] = best["heldout_retracted"]
+            for key in ("heldout_retracted", "heldout_hold_angle_deg"):  # what it was chosen on first
+                if key in best:
+                    result["best_check"][key] = best[key]
         result["training"] = self.record
         return result
 
@@ -404,10 +405,13 @@ def _postfix(log: dict[str, float]) -> str:
     return " ".join(parts)
 
 
-def _check_rank(evaluation: dict[str, Any]) -> tuple[float, float]:
+def _check_rank(evaluation: dict[str, Any]) -> tuple[float, float, float]:
     """What makes a check better: a retracting policy's share of held-out movements back at rest first (it comes
-    and goes over training while the pointing holds, design D31), then the held-out mean r_max."""
-    return evaluation.get("heldout_retracted", 0.0), evaluation["heldout_r_max"][0]
+    and goes over training while the pointing holds, design D31), then a tempo policy's largest angle through
+    the hold (lower is better; r_max cannot tell a landing on time from a creep, D42), then the held-out mean
+    r_max."""
+    return (evaluation.get("heldout_retracted", 0.0), -evaluation.get("heldout_hold_angle_deg", 0.0),
+            evaluation["heldout_r_max"][0])
 
 
 def _best_check(evaluations: list[dict[str, Any]]) -> dict[str, Any] | None:
