@@ -189,6 +189,17 @@ def test_the_best_check_on_the_held_out_split_is_kept_as_policy_best(tmp_path):
     assert summary["best_check"]["iteration"] == 6 and summary["best_check"]["heldout_r_max"] == [0.61, 0.05]
     assert summary["best_check"]["heldout_retracted"] == 0.50
     assert load_policy(tmp_path / "retract" / "policy_best.pt").meta["iterations"] == 6
+    # a tempo policy's checks rank by the largest angle through the hold, then by r_max (design D42)
+    holds = iter([(0.62, 6.0), (0.60, 2.5), (0.61, 2.5), (0.63, 4.0)])
+
+    def hold_check(policy):
+        r_max, angle = next(holds)
+        return {"heldout_r_max": [r_max, 0.05], "heldout_hold_angle_deg": angle, "heldout_split": "val360"}
+
+    summary = Trainer(tiny(iterations=6), tmp_path / "hold", progress=False, tensorboard=False,
+                      evaluate=hold_check).train()
+    assert summary["best_check"]["iteration"] == 6 and summary["best_check"]["heldout_hold_angle_deg"] == 2.5
+    assert load_policy(tmp_path / "hold" / "policy_best.pt").meta["iterations"] == 6
     # without a held-out split there is nothing to choose on, so no such file
     Trainer(tiny(iterations=2), tmp_path / "bare", progress=False, tensorboard=False,
             evaluate=lambda policy: {"eval_x": 1.0}).train()

@@ -131,3 +131,56 @@ def test_a_rise_outside_the_trained_ones_is_refused_and_a_csv_may_ask_one_per_ro
     csv.write_text("name,x,y,z,rise\nslow,2,-0.9,1.45,-1\n")
     with pytest.raises(DeixisError, match="line 2: rise -1 s of 'slow' must be over 0"):
         read_targets_csv(csv)
+
+
+def test_the_hold_term_pays_on_target_and_still_after_the_rise_only(clips):
+    env = PointingVecEnv(2, clips, SimConfig().with_updates(**TEMPO, w_hold=0.7, hold_sd_deg=5.0,
+                                                              hold_speed_sd=0.05), autoreset=False)
+    env.reset(seed=0, options={"init": "rest", "target": TARGET, "duration": 2.0, "rise": [0.4, 1.2]})
+    wrist = env._wrist[env.hand]
+    previous = env.physics.body_pos[np.arange(2), wrist].copy()
+    for step in range(1, 30):
+        action = np.full((2, 28), 0.3 * np.sin(step / 3.0))  # a swaying body, so that the wrist moves
+        _, _, _, _, info = env.step(action)
+        position = env.physics.body_pos[np.arange(2), wrist]
+        lin, _ = env.physics.body_velocities(slice(None))
+        speed = np.linalg.norm(lin[np.arange(2), wrist], axis=-1)
+        # the pointing wrist's own velocity: its displacement over the step, within the step's change of speed
+        assert np.all(np.abs(np.linalg.norm(position - previous, axis=-1) * 30.0 - speed) < 0.5 * speed + 0.02)
+        previous = position.copy()
+        expected = (np.exp(-0.5 * (info["pointing_angle"] / math.radians(5.0)) ** 2)
+                    * np.exp(-0.5 * (speed / 0.05) ** 2))
+        np.testing.assert_allclose(info["reward_hold"], expected, rtol=1e-6, atol=1e-300)
+        after = step / 30.0 >= np.array([0.4, 1.2]) - 1e-9
+        np.testing.assert_allclose(info["reward_share_hold"], np.where(after, 0.7 * expected, 0.0), rtol=1e-6,
+                                   atol=1e-300)
+
+
+def test_the_hold_kernel_needs_both_on_target_and_still():
+    from deixis.sim.rewards import hold_reward
+
+    on, off = math.radians(0.0), math.radians(5.0)
+    assert hold_reward(np.array(on), np.array(0.0), 5.0, 0.05) == 1.0
+    assert hold_reward(np.array(off), np.array(0.0), 5.0, 0.05) == pytest.approx(math.exp(-0.5))
+    assert hold_reward(np.array(on), np.array(0.05), 5.0, 0.05) == pytest.approx(math.exp(-0.5))
+    assert hold_reward(np.array(off), np.array(0.10), 5.0, 0.05) == pytest.approx(math.exp(-0.5 - 2.0))
+
+
+def test_the_check_reads_a_landing_on_time_and_a_hold_that_does_not_drift():
+    from deixis.evaluation.training_check import hold_angles
+
+    t = np.arange(61) / 30.0
+    on_time = np.where(t < 0.75, 40.0 * (1 - t / 0.75), 1.0)  # on target at the asked rise, then still
+    late = np.maximum(40.0 * (1 - t / 1.5), 1.0)  # 20 degrees off at the rise, creeps in after it
+    drifting = np.where(t < 0.75, 40.0 * (1 - t / 0.75), 1.0 + 8.0 * (t - 0.75))  # lands, then wanders off
+    at_rise = 22  # 0.75 s at 30 Hz, rounded
+    check = hold_angles(np.stack([on_time] * 3), at_rise, np.zeros(3, bool))
+    assert check == {"heldout_angle_at_rise_deg": pytest.approx(1.0, abs=1.2), "heldout_hold_angle_deg": 1.0}
+    late_check = hold_angles(np.stack([late] * 3), at_rise, np.zeros(3, bool))
+    assert late_check["heldout_hold_angle_deg"] == pytest.approx(40.0 * (1 - at_rise / 30.0 / 1.5), abs=1e-3)
+    drift = hold_angles(np.stack([drifting] * 3), at_rise, np.zeros(3, bool))
+    assert drift["heldout_angle_at_rise_deg"] < 2.0 and drift["heldout_hold_angle_deg"] == pytest.approx(11.0)
+    # a fall ends the hold: it counts as 180, and NaN after it does not hide it
+    fallen = np.stack([on_time, on_time, on_time])
+    fallen[1:, 40:] = np.nan
+    assert hold_angles(fallen, at_rise, np.array([False, True, True]))["heldout_hold_angle_deg"] == 180.0

@@ -18,7 +18,8 @@ Location: ``$DEIXIS_DATA`` when set (any dataset folder, e.g. an imported one), 
 The sphere distribution (``deixis.synth``: elevations all around, skewed strokes) is a second built-in
 dataset, named ``synthetic:sphere`` wherever a dataset folder is asked for (``--dataset``, a config's
 ``data.dataset``), shipped and cached the same way (``synthetic-sphere-v<FORMAT_VERSION>-seed0``);
-``synthetic:paper`` names the default explicitly. ``$DEIXIS_DATA`` replaces only the default.
+``synthetic:sighting`` is the paper's movements with sighting apexes (the arm line and the eye line agree),
+shipped and cached alike. ``synthetic:paper`` names the default explicitly. ``$DEIXIS_DATA`` replaces only the default.
 """
 
 from __future__ import annotations
@@ -32,8 +33,8 @@ from deixis.dataset.folder import FORMAT_VERSION, INDEX_FILE, Dataset
 
 DEFAULT_SEED = 0
 #: The built-in datasets' names, and the synthetic distribution each is.
-BUILTIN_DATASETS = {"synthetic:paper": "paper", "synthetic:sphere": "sphere"}
-_FOLDER_NAMES = {"paper": "synthetic", "sphere": "synthetic-sphere"}
+BUILTIN_DATASETS = {"synthetic:paper": "paper", "synthetic:sphere": "sphere", "synthetic:sighting": "sighting"}
+_FOLDER_NAMES = {"paper": "synthetic", "sphere": "synthetic-sphere", "sighting": "synthetic-sighting"}
 
 
 def cache_dir() -> Path:

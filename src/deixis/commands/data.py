@@ -14,9 +14,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     s = dsub.add_parser("synth", help="generate the synthetic pointing dataset")
     s.add_argument("--out", required=True, help="output dataset folder")
     s.add_argument("--seed", type=seed, default=0, help="random seed (same seed, same bytes; default 0)")
-    s.add_argument("--distribution", choices=("paper", "sphere"), default="paper",
+    s.add_argument("--distribution", choices=("paper", "sphere", "sighting"), default="paper",
                    help="paper: the paper's structure and kinematics (the default dataset); sphere: those movements "
-                        "with skewed strokes plus generated ones at -75..+75 degrees elevation all around")
+                        "with skewed strokes plus generated ones at -75..+75 degrees elevation all around; sighting: the "
+                        "paper's movements with sighting apexes (arm line and eye line agree)")
     s.add_argument("--force", action="store_true", help="replace an existing dataset folder")
     s.set_defaults(func=run_synth)
 

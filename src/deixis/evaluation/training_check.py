@@ -99,18 +99,23 @@ HOLD_CHECK_S = 1.0  # the issue's hold: 1 s after the apex
 
 
 def hold_check(policy: Policy, heldout: list[MotionClip]) -> dict[str, float]:
-    """A policy told its tempo, from rest toward each of ``heldout``'s targets, asked for ``DEFAULT_RISE_S``: the
-    median pointing angle (degrees, the policy's rule) when the asked rise ends, and the median of each
-    movement's largest angle over the ``HOLD_CHECK_S`` after it (a fall counts as 180)."""
+    """A policy told its tempo, from rest toward each of ``heldout``'s targets, asked for ``DEFAULT_RISE_S``:
+    ``hold_angles`` of its pointing angles (the policy's rule)."""
     eps = episodes_from_clips(heldout)
     n, end = len(eps), DEFAULT_RISE_S + HOLD_CHECK_S
     roll = rollout_from_rest(policy, np.stack([ep.target for ep in eps]), [ep.hand for ep in eps], np.full(n, end),
                              np.full(n, control_steps(end)))
-    angles = np.degrees(roll.angles)
-    at_rise = control_steps(DEFAULT_RISE_S)
-    worst = np.nan_to_num(np.max(angles[:, at_rise:], axis=1), nan=180.0)
-    worst[roll.fell] = 180.0
-    return {"heldout_angle_at_rise_deg": round(float(np.nanmedian(angles[:, at_rise])), 3),
+    return hold_angles(np.degrees(roll.angles), control_steps(DEFAULT_RISE_S), roll.fell)
+
+
+def hold_angles(angles_deg: np.ndarray, at_rise: int, fell: np.ndarray) -> dict[str, float]:
+    """From pointing angles (N, T+1; degrees, NaN after an episode ended): the median angle at step ``at_rise``
+    (the asked rise's end) and the median of each episode's largest angle from that step on (a fall counts as
+    180: it ended the hold)."""
+    worst = np.nanmax(np.where(np.isnan(angles_deg[:, at_rise:]), -np.inf, angles_deg[:, at_rise:]), axis=1)
+    worst = np.where(np.asarray(fell, bool) | ~np.isfinite(worst), 180.0, worst)
+    at = angles_deg[:, at_rise]
+    return {"heldout_angle_at_rise_deg": round(float(np.median(np.where(np.isnan(at), 180.0, at))), 3),
             "heldout_hold_angle_deg": round(float(np.median(worst)), 3)}
 
 

@@ -4,6 +4,10 @@ People put eye, fingertip and target on one line (Herbort & Kunde 2016). The sol
 toward the target (more for side and back targets), then moves the arm so that the fingertip lies on the
 eye->target ray at the distance a slightly bent arm reaches. The aim carries 1-3 degrees of noise. The
 forearm is then not aligned with the target, as in the paper's recordings.
+
+A sighting apex (``ApexSolver(sighting=True)``) also pulls the eye toward the shoulder -> target line, within
+narrower trunk and neck ranges: the head leans onto the extended arm and sights along it, so that the arm line
+and the eye-fingertip line both pass near the target (what every observer reads; docs/design.md D43).
 """
 
 from __future__ import annotations
@@ -29,6 +33,14 @@ CHEST_MAX_LEAN_BACK = np.radians(5.0)
 HIP_BEND_FROM = np.radians(-35.0)
 HIP_BEND_GAIN = 0.7
 HIP_BEND_MAX = np.radians(30.0)
+#: The sighting distribution's apex (docs/design.md D43): the head leans onto the pointing arm, so that the eye
+#: comes near the shoulder -> target line and the arm line and the eye-fingertip line agree. The eye's pull
+#: toward that line, against the fingertip task's 1 (at 1 the eye-fingertip line itself misses the target by
+#: up to 7 degrees, p90); the trunk and neck ranges (degrees, each side) it may use; the solve's iterations.
+SIGHTING_EYE_COST = 0.5
+SIGHTING_RANGE_DEG = {"chest_x": 15.0, "chest_y": 25.0, "chest_z": 45.0, "neck_x": 40.0, "neck_y": 40.0,
+                      "neck_z": 60.0}
+SIGHTING_IK_ITERATIONS = 80
 IK_ITERATIONS = 40
 IK_DAMPING = 1e-3
 
@@ -55,13 +67,18 @@ def _rotate_towards_random(u: np.ndarray, angle: float, rng: np.random.Generator
 class ApexSolver:
     """Solves apex poses for one humanoid; holds a mink configuration (not thread-safe)."""
 
-    def __init__(self, hip_bend: bool = False) -> None:
+    def __init__(self, hip_bend: bool = False, sighting: bool = False) -> None:
         self.h = humanoid()
         self.hip_bend = hip_bend  # bend forward toward low targets (the sphere distribution)
+        self.sighting = sighting  # the head leans onto the arm line (the sighting distribution)
         # A private model whose chest may bend forward but not lean back more than a little: leaning back to
         # reach moves the centre of mass behind the heels, and a simulated character tracking it tips over.
         m = mujoco.MjModel.from_xml_string(asset_xml())
         chest_y = m.joint("chest_y").id
+        if sighting:
+            for name, deg in SIGHTING_RANGE_DEG.items():
+                j = m.joint(name).id
+                m.jnt_range[j] = np.clip(m.jnt_range[j], -np.radians(deg), np.radians(deg))
         m.jnt_range[chest_y, 0] = max(m.jnt_range[chest_y, 0], -CHEST_MAX_LEAN_BACK)
         self.model = m
         self.config = mink.Configuration(m)
@@ -124,7 +141,9 @@ class ApexSolver:
         u0 = tf.normalize(target - cfg.data.site_xpos[self._eye])
         noisy = _rotate_towards_random(u0, aim_noise, rng)
         noise_rot = tf.mat_to_quat(_rotation_between(u0, noisy))
-        for _ in range(IK_ITERATIONS):
+        eye_task = mink.FrameTask("eye", "site", position_cost=SIGHTING_EYE_COST, orientation_cost=0.0)
+        tasks = [tip_task, posture] + ([eye_task] if self.sighting else [])
+        for _ in range(SIGHTING_IK_ITERATIONS if self.sighting else IK_ITERATIONS):
             eye = cfg.data.site_xpos[self._eye].copy()
             u = tf.quat_rotate(noise_rot, tf.normalize(target - eye))
             w = eye - cfg.data.xpos[shoulder]
@@ -132,7 +151,11 @@ class ApexSolver:
             disc = b * b - (float(w @ w) - r * r)
             d = -b + np.sqrt(max(disc, 0.0))  # the far intersection: the arm reaches out along the ray
             tip_task.set_target(mink.SE3.from_translation(eye + d * u))
-            v = mink.solve_ik(cfg, [tip_task, posture], 1.0, "daqp", damping=IK_DAMPING, limits=self._limits,
+            if self.sighting:  # the eye toward its nearest point on the shoulder -> target line
+                s = cfg.data.xpos[shoulder].copy()
+                line = tf.normalize(target - s)
+                eye_task.set_target(mink.SE3.from_translation(s + float((eye - s) @ line) * line))
+            v = mink.solve_ik(cfg, tasks, 1.0, "daqp", damping=IK_DAMPING, limits=self._limits,
                               constraints=[self._free[hand]])
             cfg.integrate_inplace(v, 1.0)
         joints = self.h.clip_to_range(cfg.q[7:].copy())
