@@ -132,3 +132,26 @@ def test_a_policy_that_learnt_the_old_cue_is_refused_in_one_line(trained, tmp_pa
         load_policy(old)
     assert "\n" not in str(err.value)
     assert load_policy(trained).obs_size == stop  # the file it came from still loads
+
+
+def test_a_critic_warm_up_holds_the_actor_and_trains_the_critic_and_discriminator_first(trained, tmp_path):
+    exp = tiny()
+    exp = dataclasses.replace(exp, train=dataclasses.replace(exp.train, init_policy=str(trained), total_samples=64 * 3,
+                                                             critic_warmup_iterations=2),
+                              ppo=dataclasses.replace(exp.ppo, desired_kl=1e-6))  # an adaptive step that would move
+    trainer = Trainer(exp, tmp_path / "warm", clips=reference_clips(exp.data), progress=False, tensorboard=False)
+    from deixis.training.warm_start import warm_start as start
+
+    trainer.record = {**trainer.record, "init_policy": start(trainer.ppo, trainer.env.layout, str(trained))}
+    actor0 = {k: v.clone() for k, v in trainer.ppo.actor.state_dict().items()}
+    critic0 = {k: v.clone() for k, v in trainer.ppo.critic.state_dict().items()}
+    disc0 = {k: v.clone() for k, v in trainer.amp.discriminator.state_dict().items()}
+    lr0 = trainer.ppo.optimizer.param_groups[0]["lr"]
+    for _ in range(2):
+        trainer.iterate()
+    assert all(torch.equal(actor0[k], v) for k, v in trainer.ppo.actor.state_dict().items())
+    assert not all(torch.equal(critic0[k], v) for k, v in trainer.ppo.critic.state_dict().items())
+    assert not all(torch.equal(disc0[k], v) for k, v in trainer.amp.discriminator.state_dict().items())
+    assert trainer.ppo.optimizer.param_groups[0]["lr"] == lr0  # the adaptive step is not fed a frozen actor's KL
+    trainer.iterate()  # the third iteration: the actor learns
+    assert not all(torch.equal(actor0[k], v) for k, v in trainer.ppo.actor.state_dict().items())

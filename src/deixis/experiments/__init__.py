@@ -59,12 +59,17 @@ class TrainConfig:
     # Start from a trained policy (a path or a bundled name): its actor and observation statistics, new
     # observations at weight 0 (deixis.training.warm_start); None = from scratch.
     init_policy: str | None = None
+    # The first this many iterations train the critic (and AMP's discriminator) only, the actor held: a warm
+    # start's critic and discriminator start fresh, and a random critic's advantages move a trained actor
+    # before the value is learnt (D44). 0 = the actor learns from the first iteration.
+    critic_warmup_iterations: int = 0
 
     # Valid values (deixis.ranges) of the whole-number fields.
     RANGES: ClassVar[dict[str, Range]] = {
         "num_envs": at_least(1), "steps_per_iteration": at_least(1), "total_samples": at_least(1),
         "checkpoint_every": at_least(1), "seed": Range(0, 2**32 - 1, integer=True),
         "torch_threads": Range(1, 256, integer=True), "update_threads": Range(0, 256, integer=True), "eval_episodes": at_least(1), "eval_every": at_least(0),
+        "critic_warmup_iterations": at_least(0),
     }
 
     @property

@@ -134,8 +134,10 @@ class PPO:
             self.obs_normalizer.update(raw_obs)
 
     # ----- learning -----------------------------------------------------------------------------
-    def update(self, rollout: RolloutBuffer) -> dict[str, float]:
-        """A few epochs of clipped-surrogate minibatch steps on one rollout. Returns mean losses."""
+    def update(self, rollout: RolloutBuffer, actor_frozen: bool = False) -> dict[str, float]:
+        """A few epochs of clipped-surrogate minibatch steps on one rollout. Returns mean losses. With
+        ``actor_frozen`` only the value regression is stepped (the actor gets no gradient, the adaptive step
+        is left alone): a critic's warm-up."""
         c = self.config
         rewards = rollout.rewards * c.reward_scale
         advantages, returns = compute_gae(rewards, rollout.values, rollout.next_values, rollout.dones,
@@ -167,13 +169,17 @@ class PPO:
                 bound_loss = (mean - mean.clamp(-1.0, 1.0)).pow(2).sum(-1).mean()
                 entropy = dist.entropy().sum(-1).mean()
 
-                loss = policy_loss + c.value_coef * value_loss + c.action_bound_coef * bound_loss - c.entropy_coef * entropy
-                self.optimizer.zero_grad()
+                if actor_frozen:
+                    loss = c.value_coef * value_loss
+                else:
+                    loss = (policy_loss + c.value_coef * value_loss + c.action_bound_coef * bound_loss
+                            - c.entropy_coef * entropy)
+                self.optimizer.zero_grad(set_to_none=True)  # a frozen actor's grads stay None: Adam skips it
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_([*self.actor.parameters(), *self.critic.parameters()], c.max_grad_norm)
                 self.optimizer.step()
                 kl = ((ratio - 1) - log_ratio).mean().item()
-                if c.desired_kl is not None:
+                if c.desired_kl is not None and not actor_frozen:
                     self._adapt_learning_rate(kl)
 
                 with torch.no_grad():

@@ -252,7 +252,7 @@ class Trainer:
             log[term.value] = float(style.mean())
             log[f"reward_share_{term.name}"] = term.weight * log[term.value]
             log.update(self.amp.update(features, self.reference, self.rng))
-        log.update(self.ppo.update(rollout))
+        log.update(self.ppo.update(rollout, actor_frozen=c.iteration < t.critic_warmup_iterations))
         torch.set_num_threads(t.torch_threads)
         log["reward_total"] = float(rollout.rewards.mean())
         c.iteration += 1
