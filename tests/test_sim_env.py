@@ -265,16 +265,17 @@ def test_the_reward_is_the_sum_of_its_named_terms_shares(clips, mode):
     from deixis.sim.reward_terms import reward_terms
 
     config = SimConfig().with_updates(mode=mode, w_task=0.4, w_precision=0.2, w_tracking=0.3, context_objects=2,
-                       w_legibility=0.1, task_onset_s=0.1, rsi_probability=0.0)
+                       w_legibility=0.1, task_onset_s=0.1, rsi_probability=0.0, w_hold=0.15)
     names = [t.name for t in reward_terms(config)]
-    assert names == ["tracking", "task", "precision", "legibility"] + (["style"] if mode == "amp" else [])
+    assert names == ["tracking", "task", "precision", "legibility", "hold"] + (["style"] if mode == "amp" else [])
     env = PointingVecEnv(4, clips, config)
     env.reset(seed=2, options={"clip": [0, 1, 0, 1], "init": "start"})
     for step in range(6):
         _, reward, _, _, info = env.step(env.reference_tracking_action())
     paid = 1.0  # 0.2 s in: past the onset
     expected = {"tracking": 0.3 * info["reward_imitation"], "task": 0.4 * paid * info["reward_pointing"],
-                "precision": 0.2 * paid * info["reward_precision"], "legibility": 0.1 * paid * info["reward_legibility"]}
+                "precision": 0.2 * paid * info["reward_precision"], "legibility": 0.1 * paid * info["reward_legibility"],
+                "hold": 0.15 * paid * info["reward_hold"]}
     for name, share in expected.items():
         np.testing.assert_array_equal(info[f"reward_share_{name}"], share)
     assert "reward_share_style" not in info and info["reward_imitation"].min() > 0
