@@ -64,10 +64,19 @@ def test_its_apexes_agree_their_cues_where_the_paper_ones_do_not(sighting, synth
     # the arm extended along the line of sight (the solve starts from SIGHTING_ELBOW_BEND, 5-15 degrees)
     assert medians["sighting"]["elbow"] < 20.0 < 30.0 < medians["paper"]["elbow"]
     assert medians["sighting"]["eye_target_deg"] < 3.0 and medians["paper"]["eye_target_deg"] < 3.0
-    # the same structure, and so the same selections, as the paper distribution
     assert set(sighting.selections) == set(synthetic_dataset.selections)
-    assert [len(sighting.selection(n).refs) for n in ("train", "val", "test", "amp_fr")] == \
-        [len(synthetic_dataset.selection(n).refs) for n in ("train", "val", "test", "amp_fr")]
+
+
+def test_its_splits_hold_the_paper_splits_movements_and_targets(sighting, synthetic_dataset):
+    # what is held out of the paper dataset is held out of the sighting dataset: the same takes, indices, target
+    # ids and positions (its own apexes and plans draw from a stream of their own)
+    for name in ("train", "test", "val", "test360", "val360", "dm4", "dm16", "dm32", "amp_fr", "anywhere"):
+        ours, paper = sighting.selection(name).refs, synthetic_dataset.selection(name).refs
+        assert ours == paper, name
+        assert [sighting.movement(r).target_id for r in ours] == \
+            [synthetic_dataset.movement(r).target_id for r in paper], name
+        assert all(np.array_equal(sighting.movement_target(a).position, synthetic_dataset.movement_target(b).position)
+                   for a, b in zip(ours, paper)), name
 
 
 def test_the_builtin_name_opens_the_shipped_copy(tmp_path, monkeypatch):

@@ -39,8 +39,7 @@ from deixis.synth.table2 import desired_for
 FPS = 120.0
 #: Elbow bend at the apex, per hand: the non-dominant arm is held a little less extended.
 ELBOW_BEND = {"right": (np.deg2rad(35), np.deg2rad(55)), "left": (np.deg2rad(45), np.deg2rad(65))}
-#: The sighting distribution's elbow bend: the arm extended along the line of sight. A draw from ELBOW_BEND maps
-#: onto it linearly, so that the random streams stay the paper distribution's.
+#: The sighting distribution's elbow bend: the arm extended along the line of sight.
 SIGHTING_ELBOW_BEND = (np.deg2rad(5.0), np.deg2rad(15.0))
 AIM_NOISE = (np.deg2rad(1.0), np.deg2rad(2.6))
 EYE_RAY_LIMIT = np.deg2rad(2.95)
@@ -54,6 +53,10 @@ DISTRIBUTIONS = tuple(DISTRIBUTION_VERSIONS)
 #: The sphere distribution's streams of random numbers (besides the seed's own): its targets, hands and apexes,
 #: and its stroke skews. The paper part draws what it always drew, in the same order.
 SPHERE_STREAM, SKEW_STREAM = 29, 291
+#: The sighting distribution's own stream (per movement): its apexes and plans. The paper's draws are made and
+#: discarded beside it, so that its targets, takes and selections are the paper distribution's, movement for
+#: movement (what is held out of one is held out of the other).
+SIGHTING_STREAM = 37
 #: Where the sphere distribution's main stroke peaks in speed, as a share of it: mean, sd, and clip range. Set so
 #: that the wrist's measured time to peak (a 5% onset window on the generated takes) comes out near 0.39 +- 0.08,
 #: as in 135 real VR pointing trials (docs/design.md D31); the paths' own asymmetry adds the rest of the spread.
@@ -78,16 +81,19 @@ def _solve_apex(solver: ApexSolver, target: np.ndarray, hand: str, rng: np.rando
     """Apex pose; a solve that misses the eye-fingertip tolerance is retried with another elbow bend."""
     best = None
     for _ in range(4):
-        elbow = rng.uniform(*ELBOW_BEND[hand])
-        if solver.sighting:
-            (lo, hi), (to_lo, to_hi) = ELBOW_BEND[hand], SIGHTING_ELBOW_BEND
-            elbow = to_lo + (elbow - lo) / (hi - lo) * (to_hi - to_lo)
-        apex = solver.solve(target, hand, elbow, rng.uniform(*AIM_NOISE), rng)
+        apex = solver.solve(target, hand, rng.uniform(*ELBOW_BEND[hand]), rng.uniform(*AIM_NOISE), rng)
         if best is None or apex.eye_ray_angle < best.eye_ray_angle:
             best = apex
         if apex.eye_ray_angle <= EYE_RAY_LIMIT:
             break
     return best
+
+
+def _sighting_apex(solver: ApexSolver, target: np.ndarray, hand: str, rng: np.random.Generator) -> ApexPose:
+    """A sighting apex toward ``target``: the best eye-fingertip solve of four elbow bends (the target stays)."""
+    tries = [solver.solve(target, hand, rng.uniform(*SIGHTING_ELBOW_BEND), rng.uniform(*AIM_NOISE), rng)
+             for _ in range(4)]
+    return min(tries, key=lambda apex: apex.eye_ray_angle)
 
 
 def _side_hand(rng: np.random.Generator, p: np.ndarray, cross_prob: float = 0.2) -> str:
@@ -145,8 +151,9 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
     rest = h.rest_pose()
     # The paper's movements keep the paper distribution's posture model (and so its random draws) in both
     # distributions; the generated sphere movements bend toward low targets.
-    solvers = {"paper": ApexSolver(sighting=distribution == "sighting"),
-               "sphere": ApexSolver(hip_bend=True) if sphere else None}
+    sighting = distribution == "sighting"
+    solvers = {"paper": ApexSolver(), "sphere": ApexSolver(hip_bend=True) if sphere else None,
+               "sighting": ApexSolver(sighting=True) if sighting else None}
 
     singles = tg.single_targets(rng)
     hands = tg.choose_hands(rng, [p for p, _ in singles])
@@ -179,6 +186,7 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
     n_takes = -(-len(singles) // SINGLE_PER_TAKE) + N_SELECTION_TAKES + N_PLACE_TAKES + -(-n_sphere // SINGLE_PER_TAKE)
     bar = tqdm(total=len(jobs) + 4 + n_takes, desc="synthetic dataset", unit="step", disable=not progress)
     apexes, vias, lengths, retract = [], [], [], []
+    sighted: list[tuple[ApexPose, np.ndarray]] = []  # the sighting distribution's apexes and vias
     for k, (task, tid, p, hand, other) in enumerate(jobs):
         job_rng = sphere_rng if task == "sphere" else rng
         solver = solvers["sphere" if task == "sphere" else "paper"]
@@ -191,6 +199,9 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
             apex = _solve_apex(solver, p, hand, job_rng)
         jobs[k] = (task, tid, p, hand, other)
         via = solve_vias(solver, hand, rest, apex.joints, n=1)[0]
+        if sighting:  # the paper's apex sets the timing (Table II's fit), the sighting apex the pose
+            own = _sighting_apex(solvers["sighting"], p, hand, np.random.default_rng([seed, SIGHTING_STREAM, k]))
+            sighted.append((own, solve_vias(solvers["sighting"], hand, rest, own.joints, n=1)[0]))
         apexes.append(apex)
         retract.append(retract_unit_peak(rest, apex.joints, hand))
         vias.append(via)
@@ -227,6 +238,13 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
             plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i], rng)
             plan = plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i],
                                  np.random.default_rng([seed, SKEW_STREAM, i]), peak_at=float(peaks[i]))
+        elif sighting:  # as for the sphere's paper part: the paper's plan is drawn and discarded
+            plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i], rng)
+            own, via = sighted[i]
+            plan = plan_movement(rest, own.joints, via, hand, desired[i],
+                                 np.random.default_rng([seed, SIGHTING_STREAM, len(jobs) + i]))
+            planned.append(PlannedMovement(task, tid, p, hand, own, plan, desired[i], other))
+            continue
         else:
             plan = plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i], rng)
         planned.append(PlannedMovement(task, tid, p, hand, apexes[i], plan, desired[i], other))
