@@ -196,11 +196,14 @@ def test_view_clip_plays_a_generated_file_with_its_own_status_and_keys(display, 
     from deixis import cli
 
     clip = tmp_path / "that.npz"
-    # Longer than the 6 s the window plays, so that the clip's loop never brings its rest (no target yet) back
-    # under the last shot: with the default 2.4 s it did whenever the first pictures took 2 s to come.
+    # Longer than the 12 s the window plays, so that the clip's loop never brings its rest (no target yet) back
+    # under the last shot: with the default 2.4 s it did whenever the first pictures took 2 s to come. And the
+    # window plays 12 s, as the other views do, so that a first picture slow to come on a loaded machine still
+    # leaves the window open for the shot after it (at 6 s the shot once came after the window had closed, beside
+    # three trainings).
     assert cli.main(["generate", "--target", *map(str, TARGET), "--apex-at", "1.0", "--policy", "anywhere",
-                     "--duration", "8", "--out", str(clip)]) == 0
-    summary, shots, text = run_view(display, ["--clip", clip, "--seconds", "6"], [1.0], tmp_path)
+                     "--duration", "12", "--out", str(clip)]) == 0
+    summary, shots, text = run_view(display, ["--clip", clip, "--seconds", "12"], [1.0], tmp_path)
     assert CLIP_KEY_HELP in text
     assert summary["keys"] == ["Space", "Backspace", "Tab / Shift+Tab"]  # no targets or hands to pick
     first, last = summary["first"]["status"], summary["last"]["status"]
