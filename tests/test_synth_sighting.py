@@ -10,6 +10,7 @@ import pytest
 from deixis.body import humanoid
 from deixis.evaluation.referential import cue_angles_deg, referential_targets
 from deixis.synth.pose import SIGHTING_RANGE_DEG, ApexSolver
+from test_synth_sphere import assert_paper_splits
 
 
 @pytest.fixture(scope="module")
@@ -70,13 +71,7 @@ def test_its_apexes_agree_their_cues_where_the_paper_ones_do_not(sighting, synth
 def test_its_splits_hold_the_paper_splits_movements_and_targets(sighting, synthetic_dataset):
     # what is held out of the paper dataset is held out of the sighting dataset: the same takes, indices, target
     # ids and positions (its own apexes and plans draw from a stream of their own)
-    for name in ("train", "test", "val", "test360", "val360", "dm4", "dm16", "dm32", "amp_fr", "anywhere"):
-        ours, paper = sighting.selection(name).refs, synthetic_dataset.selection(name).refs
-        assert ours == paper, name
-        assert [sighting.movement(r).target_id for r in ours] == \
-            [synthetic_dataset.movement(r).target_id for r in paper], name
-        assert all(np.array_equal(sighting.movement_target(a).position, synthetic_dataset.movement_target(b).position)
-                   for a, b in zip(ours, paper)), name
+    assert_paper_splits(sighting, synthetic_dataset)
 
 
 def test_the_builtin_name_opens_the_shipped_copy(tmp_path, monkeypatch):

@@ -165,12 +165,19 @@ def test_an_unknown_distribution_is_one_clear_error(tmp_path):
     assert not (tmp_path / "x").exists()
 
 
+PAPER_SPLITS = ("train", "test", "val", "test360", "val360", "dm4", "dm16", "dm32", "amp_fr", "anywhere")
+
+
+def assert_paper_splits(ds, paper):
+    """Every paper split of ``ds`` holds the paper dataset's movements: the same refs, target ids and positions."""
+    for name in PAPER_SPLITS:
+        ours, theirs = ds.selection(name).refs, paper.selection(name).refs
+        assert ours == theirs, name
+        assert [ds.movement(r).target_id for r in ours] == [paper.movement(r).target_id for r in theirs], name
+        assert all(np.array_equal(ds.movement_target(a).position, paper.movement_target(b).position)
+                   for a, b in zip(ours, theirs)), name
+
+
 def test_the_paper_splits_hold_the_same_movements_in_both_distributions(sphere, synthetic_dataset):
     # what is held out of the paper dataset is held out of the sphere dataset (and the other way round)
-    for name in ("train", "test", "val", "test360", "val360", "dm4", "dm16", "dm32", "amp_fr", "anywhere"):
-        ours, paper = sphere.selection(name).refs, synthetic_dataset.selection(name).refs
-        assert ours == paper, name
-        assert [sphere.movement(r).target_id for r in ours] == \
-            [synthetic_dataset.movement(r).target_id for r in paper], name
-        assert all(np.allclose(sphere.movement_target(a).position, synthetic_dataset.movement_target(b).position)
-                   for a, b in zip(ours, paper)), name
+    assert_paper_splits(sphere, synthetic_dataset)
