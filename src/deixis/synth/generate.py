@@ -228,6 +228,7 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
         peaks = np.full(len(jobs), 0.5)
     planned = []
     for i, (task, tid, p, hand, other) in enumerate(jobs):
+        pose = apexes[i]
         if task == "sphere":
             plan = plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i], sphere_rng, peak_at=float(peaks[i]))
         elif sphere:
@@ -240,14 +241,12 @@ def generate_dataset(out: str | Path, seed: int = 0, progress: bool = True, forc
                                  np.random.default_rng([seed, SKEW_STREAM, i]), peak_at=float(peaks[i]))
         elif sighting:  # as for the sphere's paper part: the paper's plan is drawn and discarded
             plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i], rng)
-            own, via = sighted[i]
-            plan = plan_movement(rest, own.joints, via, hand, desired[i],
+            pose, via = sighted[i]
+            plan = plan_movement(rest, pose.joints, via, hand, desired[i],
                                  np.random.default_rng([seed, SIGHTING_STREAM, len(jobs) + i]))
-            planned.append(PlannedMovement(task, tid, p, hand, own, plan, desired[i], other))
-            continue
         else:
             plan = plan_movement(rest, apexes[i].joints, vias[i], hand, desired[i], rng)
-        planned.append(PlannedMovement(task, tid, p, hand, apexes[i], plan, desired[i], other))
+        planned.append(PlannedMovement(task, tid, p, hand, pose, plan, desired[i], other))
 
     with staged_folder(out, force=force) as tmp:
         if sphere:

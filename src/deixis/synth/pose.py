@@ -141,8 +141,10 @@ class ApexSolver:
         u0 = tf.normalize(target - cfg.data.site_xpos[self._eye])
         noisy = _rotate_towards_random(u0, aim_noise, rng)
         noise_rot = tf.mat_to_quat(_rotation_between(u0, noisy))
-        eye_task = mink.FrameTask("eye", "site", position_cost=SIGHTING_EYE_COST, orientation_cost=0.0)
-        tasks = [tip_task, posture] + ([eye_task] if self.sighting else [])
+        tasks = [tip_task, posture]
+        if self.sighting:
+            eye_task = mink.FrameTask("eye", "site", position_cost=SIGHTING_EYE_COST, orientation_cost=0.0)
+            tasks.append(eye_task)
         for _ in range(SIGHTING_IK_ITERATIONS if self.sighting else IK_ITERATIONS):
             eye = cfg.data.site_xpos[self._eye].copy()
             u = tf.quat_rotate(noise_rot, tf.normalize(target - eye))
