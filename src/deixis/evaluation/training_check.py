@@ -31,8 +31,9 @@ import numpy as np
 
 from deixis.dataset.selections import TEST_SPLITS
 from deixis.errors import DeixisError
-from deixis.evaluation.protocol import (DEFAULT_RISE_S, REST_RADIUS_M, Policy, control_steps, episodes_from_clips,
-                                        observes_tempo, observes_withdrawal, qpos_clip, rollout_from_rest, run_policy)
+from deixis.evaluation.protocol import (DEFAULT_RISE_S, REST_RADIUS_M, EvalEpisode, Policy, control_steps,
+                                        episodes_from_clips, observes_tempo, observes_withdrawal, qpos_clip,
+                                        rollout_from_rest, run_policy)
 from deixis.experiments import Experiment
 from deixis.motion.clip import MotionClip
 
@@ -77,6 +78,14 @@ RETRACT_WITHDRAW_S = 1.5  # after the start: the policies' apex comes 0.5-1.3 s 
 RETRACT_WITHIN_S = 1.5
 
 
+def _from_rest(policy: Policy, eps: list[EvalEpisode], seconds: float, **options):
+    """A deterministic rollout of ``seconds`` from rest toward each episode's target with its hand (``options``:
+    ``rollout_from_rest``'s, per episode where they are arrays)."""
+    n = len(eps)
+    return rollout_from_rest(policy, np.stack([ep.target for ep in eps]), [ep.hand for ep in eps],
+                             np.full(n, seconds), np.full(n, control_steps(seconds)), **options)
+
+
 def retraction_check(policy: Policy, heldout: list[MotionClip]) -> dict[str, float]:
     """The share of ``heldout``'s movements (from rest toward each one's target, the target withdrawn
     ``RETRACT_WITHDRAW_S`` in) whose pointing wrist is back within ``REST_RADIUS_M`` of rest within
@@ -84,9 +93,8 @@ def retraction_check(policy: Policy, heldout: list[MotionClip]) -> dict[str, flo
     from deixis.body import wrist_from_rest
 
     eps = episodes_from_clips(heldout)
-    n, end = len(eps), RETRACT_WITHDRAW_S + RETRACT_WITHIN_S
-    roll = rollout_from_rest(policy, np.stack([ep.target for ep in eps]), [ep.hand for ep in eps], np.full(n, end),
-                             np.full(n, control_steps(end)), withdraw=np.full(n, RETRACT_WITHDRAW_S))
+    roll = _from_rest(policy, eps, RETRACT_WITHDRAW_S + RETRACT_WITHIN_S,
+                      withdraw=np.full(len(eps), RETRACT_WITHDRAW_S))
     after = slice(control_steps(RETRACT_WITHDRAW_S) + 1, None)
     closest = np.array([wrist_from_rest(qpos_clip(roll.qpos[i]).joints[after], ep.hand).min()
                         for i, ep in enumerate(eps)])
@@ -101,10 +109,7 @@ HOLD_CHECK_S = 1.0  # the issue's hold: 1 s after the apex
 def hold_check(policy: Policy, heldout: list[MotionClip]) -> dict[str, float]:
     """A policy told its tempo, from rest toward each of ``heldout``'s targets, asked for ``DEFAULT_RISE_S``:
     ``hold_angles`` of its pointing angles (the policy's rule)."""
-    eps = episodes_from_clips(heldout)
-    n, end = len(eps), DEFAULT_RISE_S + HOLD_CHECK_S
-    roll = rollout_from_rest(policy, np.stack([ep.target for ep in eps]), [ep.hand for ep in eps], np.full(n, end),
-                             np.full(n, control_steps(end)))
+    roll = _from_rest(policy, episodes_from_clips(heldout), DEFAULT_RISE_S + HOLD_CHECK_S)
     return hold_angles(np.degrees(roll.angles), control_steps(DEFAULT_RISE_S), roll.fell)
 
 
