@@ -165,39 +165,32 @@ def test_without_a_check_the_trainer_only_trains(tmp_path):
     assert calls == ["tiny-deepmimic", "tiny-deepmimic"]  # at eval_every = 2, and at the end
 
 
+def train_with_checks(out, checks):
+    """Train the tiny experiment 6 iterations, its periodic and final checks returning ``checks`` in turn."""
+    results = iter(checks)
+    return Trainer(tiny(iterations=6), out, progress=False, tensorboard=False,
+                   evaluate=lambda policy: next(results)).train()
+
+
 @pytest.mark.slow
 def test_the_best_check_on_the_held_out_split_is_kept_as_policy_best(tmp_path):
-    scores = iter([0.30, 0.50, 0.40, 0.20])  # checks at iterations 2, 4, 6, then the summary's final one
-
-    def check(policy):
-        return {"heldout_r_max": [next(scores), 0.05], "heldout_split": "val"}
-
-    summary = Trainer(tiny(iterations=6), tmp_path / "run", progress=False, tensorboard=False,
-                      evaluate=check).train()
+    # checks at iterations 2, 4, 6, then the summary's final one
+    summary = train_with_checks(tmp_path / "run", [{"heldout_r_max": [r, 0.05], "heldout_split": "val"}
+                                                   for r in (0.30, 0.50, 0.40, 0.20)])
     best = load_policy(tmp_path / "run" / "policy_best.pt")
     assert best.meta["iterations"] == 4 and load_policy(tmp_path / "run" / "policy.pt").meta["iterations"] == 6
     assert summary["best_check"]["iteration"] == 4 and summary["best_check"]["heldout_r_max"] == [0.5, 0.05]
     # a retracting policy's checks rank by the share back at rest first, then by r_max (design D31)
-    checks = iter([(0.60, 0.25), (0.55, 0.50), (0.61, 0.50), (0.62, 0.10)])
-
-    def retract_check(policy):
-        r_max, back = next(checks)
-        return {"heldout_r_max": [r_max, 0.05], "heldout_retracted": back, "heldout_split": "val360"}
-
-    summary = Trainer(tiny(iterations=6), tmp_path / "retract", progress=False, tensorboard=False,
-                      evaluate=retract_check).train()
+    summary = train_with_checks(tmp_path / "retract", [
+        {"heldout_r_max": [r_max, 0.05], "heldout_retracted": back, "heldout_split": "val360"}
+        for r_max, back in ((0.60, 0.25), (0.55, 0.50), (0.61, 0.50), (0.62, 0.10))])
     assert summary["best_check"]["iteration"] == 6 and summary["best_check"]["heldout_r_max"] == [0.61, 0.05]
     assert summary["best_check"]["heldout_retracted"] == 0.50
     assert load_policy(tmp_path / "retract" / "policy_best.pt").meta["iterations"] == 6
     # a tempo policy's checks rank by the largest angle through the hold, then by r_max (design D42)
-    holds = iter([(0.62, 6.0), (0.60, 2.5), (0.61, 2.5), (0.63, 4.0)])
-
-    def hold_check(policy):
-        r_max, angle = next(holds)
-        return {"heldout_r_max": [r_max, 0.05], "heldout_hold_angle_deg": angle, "heldout_split": "val360"}
-
-    summary = Trainer(tiny(iterations=6), tmp_path / "hold", progress=False, tensorboard=False,
-                      evaluate=hold_check).train()
+    summary = train_with_checks(tmp_path / "hold", [
+        {"heldout_r_max": [r_max, 0.05], "heldout_hold_angle_deg": angle, "heldout_split": "val360"}
+        for r_max, angle in ((0.62, 6.0), (0.60, 2.5), (0.61, 2.5), (0.63, 4.0))])
     assert summary["best_check"]["iteration"] == 6 and summary["best_check"]["heldout_hold_angle_deg"] == 2.5
     assert load_policy(tmp_path / "hold" / "policy_best.pt").meta["iterations"] == 6
     # without a held-out split there is nothing to choose on, so no such file
