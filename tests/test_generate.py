@@ -54,6 +54,24 @@ def test_apex_lands_within_a_tenth_of_a_second(timed):
     assert measure_phases(timed.clip, "right")["apex"] == pytest.approx(timed.apex_s)
 
 
+def test_a_long_hold_keeps_its_movement(policy):
+    """A motion that holds its point far longer than it rests (a long --duration) is still read as one
+    movement from rest: the segmenter takes the rest position from the lowest tenth of the frames, which the
+    held point once outnumbered (a 14 s `generate` of the default policy found no movement)."""
+    from deixis.evaluation.single import point
+
+    _, roll = point(policy, np.array(TARGET), "right", 2.4)
+    short = qpos_clip(roll.qpos[0])
+    hold = np.concatenate([np.arange(short.n_frames), np.full(20 * int(short.fps), short.n_frames - 1)])
+    long = short.__class__(short.fps, short.root_pos[hold], short.root_quat[hold], short.joints[hold])
+    assert long.duration > 20
+    expected = measure_phases(short, "right")
+    assert expected is not None and expected["apex"] is not None
+    held = measure_phases(long, "right")
+    assert held is not None, "no movement found in the long hold"
+    assert held["apex"] == pytest.approx(expected["apex"])
+
+
 def test_npz_carries_target_phases_and_the_angle_curve(tmp_path, capsys):
     out = tmp_path / "that.npz"
     rc, text, err = run_cli(capsys, "generate", "--target", *TARGET, "--apex-at", 1.8, "--policy", POLICY, "--out", out)

@@ -22,8 +22,10 @@ rollout, with the withdrawal, is the same motion up to that moment.
 Phases on a generated motion: the segmenter skips a movement cut by the take's first or last frame, and a
 rollout starts the movement at once and usually ends in the hold. The motion is therefore segmented with
 analysis padding only (nothing of it is written): its first frame (the rest pose) held for ``ANALYSIS_PAD_S``
-before it, and after it the motion played backwards (the hand goes back to rest the way it came) and rest held
-again. Times are reported on the written motion; a phase the padding supplies (a hold that lasts to the file's
+before it, or for as long as the motion when that is longer, and after it the motion played backwards (the hand
+goes back to rest the way it came) and rest held as long again. The segmenter reads the hand's rest position
+from the lowest tenth of the frames, so rest must not be a minority of the padded take: a long hold (a 14 s
+motion with a 1 s pad) once made the held pointing pose the "rest", and no movement was found. Times are reported on the written motion; a phase the padding supplies (a hold that lasts to the file's
 end has no ``hold_end`` and ``end`` in it) is ``None``.
 """
 
@@ -56,11 +58,12 @@ REST_TAIL_S = 0.5
 RETRACT_MAX_S = 3.0
 HOLD_MAX_S = 60.0
 RISE_MAX_S = 10.0  # the most a rise may be asked (s); a policy takes only the rises it trained on
-#: Rest held before (and after) a generated motion while it is segmented (s); analysis only, never written.
+#: The least rest held before (and after) a generated motion while it is segmented (s); analysis only, never
+#: written. It is held for as long as the motion when that is longer.
 ANALYSIS_PAD_S = 1.0
 PHASES_RULE = ("start, rise_end, hold_end, end: deixis.analysis.segment (default config) on the written motion, "
-               f"padded for analysis only with the rest pose held {ANALYSIS_PAD_S:g} s before it and the motion "
-               "played backwards after it; apex: the end of the main stroke, where the hand's speed (the segmenter's) "
+               f"padded for analysis only with the rest pose held {ANALYSIS_PAD_S:g} s (or as long as the motion, "
+               "if longer) before it and the motion played backwards, then rest, after it; apex: the end of the main stroke, where the hand's speed (the segmenter's) "
                "first falls under onset_fraction (5 %) of the stroke's peak (the segmenter's threshold, without its "
                "walk on while the speed falls, which a hand settling slowly into its hold drags to the file's end); None: not in the file (a hold lasting to its end)")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
@@ -162,8 +165,9 @@ def read_targets_csv(path: str | Path, apex_at: float | None = None, hold: float
 
 # ----- motion and its measurement -------------------------------------------------------------------
 def _analysis_padded(clip: MotionClip) -> tuple[MotionClip, int]:
-    """The clip with rest held before it and itself played backwards (then rest) after it; and the pad (frames)."""
-    pad = int(round(ANALYSIS_PAD_S * clip.fps))
+    """The clip with rest held before it and itself played backwards (then rest) after it; and the pad (frames):
+    ``ANALYSIS_PAD_S`` or the clip's length, whichever is longer, so that rest is at least half the take."""
+    pad = max(int(round(ANALYSIS_PAD_S * clip.fps)), clip.n_frames)
     idx = np.concatenate([np.zeros(pad, int), np.arange(clip.n_frames), np.arange(clip.n_frames - 2, -1, -1),
                           np.zeros(pad, int)])
     padded = MotionClip(clip.fps, clip.root_pos[idx], clip.root_quat[idx], clip.joints[idx])
