@@ -156,6 +156,56 @@ def test_the_hold_term_pays_on_target_and_still_after_the_rise_only(clips):
                                    atol=1e-300)
 
 
+def test_the_rays_rate_of_turn_is_the_angle_it_turned_over_the_step():
+    from deixis.sim.rewards import ray_direction, ray_turn_rate
+
+    east = ray_direction(np.zeros((1, 3)), np.array([[2.0, 0.0, 0.0]]))
+    turned = np.array([[math.cos(0.01), math.sin(0.01), 0.0]])
+    assert ray_turn_rate(east, turned, 1 / 30)[0] == pytest.approx(0.3)  # 0.01 rad in a 30 Hz step
+    assert ray_turn_rate(east, east, 1 / 30)[0] == 0.0
+    assert ray_turn_rate(east, -east, 0.5)[0] == pytest.approx(2 * math.pi)  # half a turn in half a second
+    # the direction, not the points: a ray carried sideways or stretched has not turned
+    np.testing.assert_allclose(ray_direction(np.array([[0.3, -0.7, 0.2]]), np.array([[5.3, -0.7, 0.2]])), east)
+
+
+@pytest.mark.parametrize("rule", ["eye_fingertip", "forearm"])
+def test_a_ray_hold_reads_how_far_the_pointing_ray_turned(clips, rule):
+    """With hold_stillness "ray", the hold's stillness is the angle the pointing ray (the rule's own two points)
+    turned over the step, per second; a reset starts it afresh."""
+    sd_deg, rate_sd_deg = 80.0, 400.0  # wide kernels, so that the rate can be read back from the reward
+    env = PointingVecEnv(2, clips, SimConfig().with_updates(
+        **{**TEMPO, "pointing_rule": rule}, w_hold=0.7, hold_sd_deg=sd_deg, hold_stillness="ray",
+        hold_ray_rate_sd_deg=rate_sd_deg), autoreset=False)
+    env.reset(seed=0, options={"init": "rest", "target": TARGET, "duration": 2.0, "rise": [0.4, 1.2]})
+    points = ((env._elbow, env._wrist) if rule == "forearm" else None)
+
+    def direction():
+        rows = np.arange(2)
+        if points:
+            origin, tip = (env.physics.body_pos[rows, b[env.hand]] for b in points)
+        else:
+            origin, tip = env.physics.site_pos[rows, env._eye], env.physics.site_pos[rows, env._fingertip[env.hand]]
+        return (tip - origin) / np.linalg.norm(tip - origin, axis=-1, keepdims=True)
+
+    turned = []
+    before = direction()
+    for step in range(1, 30):
+        _, _, _, _, info = env.step(np.full((2, 28), 0.3 * np.sin(step / 3.0)))  # a swaying body
+        after = direction()
+        rate = np.arccos(np.clip(np.sum(before * after, axis=-1), -1.0, 1.0)) * 30.0
+        on_target = np.exp(-0.5 * (info["pointing_angle"] / math.radians(sd_deg)) ** 2)
+        expected = on_target * np.exp(-0.5 * (rate / math.radians(rate_sd_deg)) ** 2)
+        np.testing.assert_allclose(info["reward_hold"], expected, rtol=1e-6)
+        after_rise = step / 30.0 >= np.array([0.4, 1.2]) - 1e-9
+        np.testing.assert_allclose(info["reward_share_hold"], np.where(after_rise, 0.7 * expected, 0.0), rtol=1e-6)
+        turned.append(rate)
+        before = after
+    assert np.max(turned) > 1.0  # the ray did turn, by over a degree a step
+    env.reset(seed=1, options={"init": "rest", "target": TARGET, "duration": 2.0, "rise": [0.4, 1.2]})
+    _, _, _, _, info = env.step(np.zeros((2, 28)))
+    assert np.all(info["reward_hold"] > 0.99 * np.exp(-0.5 * (info["pointing_angle"] / math.radians(sd_deg)) ** 2))
+
+
 def test_the_hold_kernel_needs_both_on_target_and_still():
     from deixis.sim.rewards import hold_reward
 

@@ -34,6 +34,8 @@ CONTEXT_MODES = ("separation", "clutter")
 #: How legibility and observer precision combine the readings at several eye weights: their mean, or the worst.
 OBSERVER_COMBINES = ("mean", "min")
 PRECISION_RAYS = ("rule", "observer")
+#: What the hold term's "still" reads: the pointing wrist's speed, or the pointing ray's rate of turn.
+HOLD_STILLNESS = ("wrist", "ray")
 BACKENDS = ("c", "warp")
 MAX_CONTEXT_OBJECTS = 16
 #: The control rate (Hz): a policy acts every 1 / CONTROL_HZ s; evaluation, generated motion and exports use it.
@@ -160,12 +162,16 @@ class RewardConfig(_Section):
     # schedule over the requested rise (D41).
     w_tempo: float = 0.0
     tempo_sd_deg: float = 10.0
-    # The hold term: w_hold * exp(-(angle / hold_sd_deg)^2 / 2) * exp(-(|v_wrist| / hold_speed_sd)^2 / 2), paid
+    # The hold term: w_hold * exp(-(angle / hold_sd_deg)^2 / 2) * exp(-(stillness / its sd)^2 / 2), paid
     # while the task pays (from the requested rise on for a policy told its tempo): on target and still, so that
     # a stroke that lands short and creeps in earns less than one that arrives on time and stays (D42).
     w_hold: float = 0.0
     hold_sd_deg: float = 5.0
     hold_speed_sd: float = 0.05  # m/s of the pointing wrist
+    # What "still" reads: "wrist", the pointing wrist's speed (hold_speed_sd); "ray", the pointing ray's own rate
+    # of turn (hold_ray_rate_sd_deg, deg/s), which also sees the eye moving under a held arm (D48).
+    hold_stillness: str = "wrist"
+    hold_ray_rate_sd_deg: float = 3.0
     # After a withdrawal the task pays w_rest * exp(-rest_scale * |wrist - rest wrist|^2) instead; w_rest None =
     # w_task + w_precision, what pointing pays at most (D31: so much that resting outbid pointing).
     rest_scale: float = 40.0
@@ -183,10 +189,12 @@ class RewardConfig(_Section):
         "precision_sd_deg": Range(0.0, 90.0, low_open=True), "task_onset_s": Range(0.0, 10.0),
         "w_legibility": non_negative(), "w_tempo": non_negative(),
         "tempo_sd_deg": Range(0.0, 90.0, low_open=True), "w_hold": non_negative(),
-        "hold_sd_deg": Range(0.0, 90.0, low_open=True), "hold_speed_sd": positive(), "rest_scale": positive(), "w_rest": non_negative(optional=True),
+        "hold_sd_deg": Range(0.0, 90.0, low_open=True), "hold_speed_sd": positive(),
+        "hold_ray_rate_sd_deg": positive(), "rest_scale": positive(), "w_rest": non_negative(optional=True),
         "rest_fine_scale": positive(optional=True)}
     CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {
-        "pointing_variant": REWARD_VARIANTS, "pointing_rule": RULES, "precision_ray": PRECISION_RAYS}
+        "pointing_variant": REWARD_VARIANTS, "pointing_rule": RULES, "precision_ray": PRECISION_RAYS,
+        "hold_stillness": HOLD_STILLNESS}
 
 
 @dataclass(frozen=True)

@@ -155,6 +155,7 @@ class PointingVecEnv(VectorEnv):
         # RSI start), which the tempo term needs.
         self.rise = np.ones(n)
         self.stroke_from = np.zeros(n)
+        self._last_ray = np.tile([1.0, 0.0, 0.0], (n, 1))  # the pointing ray's direction after the last step or reset
         self.stroke_seen = np.zeros(n, dtype=bool)
         self.target = np.zeros((n, 3))  # world frame
         self.hand = np.zeros(n, dtype=int)  # index into HANDS
@@ -199,6 +200,7 @@ class PointingVecEnv(VectorEnv):
             kin = self._kinematics()
             obs = self._observe(kin)
             info = self.evaluate_rewards(kin)
+            self._last_ray = rw.ray_direction(*self._ray(kin))  # where the next step's turn is read from
         reward = info.pop("reward")
         reward[blown] = 0.0
         for key in info:
@@ -414,8 +416,13 @@ class PointingVecEnv(VectorEnv):
             scheduled = self.stroke_from * (1.0 - minimum_jerk(since / self.rise))
             extra["reward_tempo"] = rw.precision_reward(angle - scheduled, cfg.reward.tempo_sd_deg)
         if cfg.reward.w_hold > 0:
-            speed = np.linalg.norm(kin.linvel[np.arange(n), self._wrist[self.hand]], axis=-1)
-            extra["reward_hold"] = rw.hold_reward(angle, speed, cfg.reward.hold_sd_deg, cfg.reward.hold_speed_sd)
+            if cfg.reward.hold_stillness == "ray":
+                rate = rw.ray_turn_rate(self._last_ray, rw.ray_direction(origin, tip), self.control_dt)
+                motion, motion_sd = rate, np.radians(cfg.reward.hold_ray_rate_sd_deg)
+            else:
+                motion = np.linalg.norm(kin.linvel[np.arange(n), self._wrist[self.hand]], axis=-1)
+                motion_sd = cfg.reward.hold_speed_sd
+            extra["reward_hold"] = rw.hold_reward(angle, motion, cfg.reward.hold_sd_deg, motion_sd)
         if gone is not None:
             wrist = kin.body_pos[np.arange(n), self._wrist[self.hand]] - kin.body_pos[:, 0]
             rel = to_frame(kin.heading, wrist[:, None])[:, 0]
@@ -518,6 +525,7 @@ class PointingVecEnv(VectorEnv):
         if self.n_context:  # after the goal, so that the goals drawn per seed match a context-free env's
             self._draw_context(ids, options)
         self.withdraw_at[ids] = self._draw_withdrawal(ids, clip, start_time, own_target, options)
+        self._last_ray[ids] = rw.ray_direction(*self._ray(kin, ids))
         self._observe(kin, ids)
         if cfg.mode == "amp":
             self._amp_history[ids] = np.nan_to_num(self.current_amp_features(ids))[:, None, :]

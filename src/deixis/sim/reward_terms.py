@@ -11,7 +11,8 @@ env reports each step) and its gate g_k (0 or 1 per env). In summing order:
   ``legibility`` ``w_legibility`` x the observer's posterior of the target among the distractors, from the onset;
   ``tempo``      ``w_tempo`` x the tempo term (the pointing angle on a minimum-jerk schedule), through the
                  requested rise of a stroke that began in the episode;
-  ``hold``       ``w_hold`` x on target and still (the pointing wrist's speed), while the task pays (D42);
+  ``hold``       ``w_hold`` x on target and still (the pointing wrist's speed, or the ray's rate of turn),
+                 while the task pays (D42, D48);
   ``rest``       ``w_rest`` (default ``w_task`` + ``w_precision``) x the return to rest, once the target is withdrawn;
   ``style``      ``w_style`` x the discriminator's style reward (amp mode): the trainer supplies its value at
                  update time, so the env's reward holds every term but this one.

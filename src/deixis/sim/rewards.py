@@ -72,11 +72,25 @@ def precision_reward(angle: np.ndarray, sd_deg: float) -> np.ndarray:
     return np.exp(-0.5 * (np.asarray(angle) / np.radians(sd_deg)) ** 2)
 
 
-def hold_reward(angle: np.ndarray, wrist_speed: np.ndarray, sd_deg: float, speed_sd: float) -> np.ndarray:
-    """exp(-(angle / sd)^2 / 2) * exp(-(speed / speed_sd)^2 / 2): on target (angles in rad) and still (the
-    pointing wrist's speed, m/s); either alone earns little."""
-    return precision_reward(angle, sd_deg) * np.exp(-0.5 * (np.asarray(wrist_speed) / speed_sd) ** 2)
+def hold_reward(angle: np.ndarray, motion: np.ndarray, sd_deg: float, motion_sd: float) -> np.ndarray:
+    """exp(-(angle / sd)^2 / 2) * exp(-(motion / motion_sd)^2 / 2): on target (angles in rad) and still (the
+    pointing wrist's speed in m/s, or the pointing ray's rate of turn, in the units of ``motion_sd``); either
+    alone earns little."""
+    return precision_reward(angle, sd_deg) * np.exp(-0.5 * (np.asarray(motion) / motion_sd) ** 2)
 
+
+def ray_direction(origin: np.ndarray, tip: np.ndarray) -> np.ndarray:
+    """Unit vectors (N, 3) from ``origin`` to ``tip``: the pointing ray's direction."""
+    ray = tip - origin
+    return ray / np.maximum(np.linalg.norm(ray, axis=-1, keepdims=True), 1e-12)
+
+
+def ray_turn_rate(before: np.ndarray, after: np.ndarray, dt: float) -> np.ndarray:
+    """The pointing ray's rate of turn (N,, rad/s): the angle between its directions (unit vectors) one control
+    step ``dt`` apart, over dt. Over the step, not at its end: a PD-driven arm moves in a burst early in each
+    step, so the bodies' velocities at the step's end read 30-40 % under what the step did."""
+    cross = np.linalg.norm(np.cross(before, after), axis=-1)
+    return np.arctan2(cross, np.sum(before * after, axis=-1)) / dt
 
 def reading_angles(pose: Pose, hand_index: np.ndarray, objects: np.ndarray,
                    view: str = DEFAULT_VIEWPOINT, eye_weight: float | None = None) -> np.ndarray:

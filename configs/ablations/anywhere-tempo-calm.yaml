@@ -1,0 +1,11 @@
+# Why: the hold terms of D42 and D46 paid almost nothing while they trained. At the training noise (action std 0.05), the pointing wrist moves at 0.57 m/s (median) through the hold and the pointing ray turns at 69 degrees/s, against 0.013 m/s and 1.0 degrees/s for the same policy's mean actions, so a stillness kernel of 0.05 or 0.02 m/s paid 0.001 of its weight and taught nothing about the mean's corrections and drift. Here the noise is brought down to std 0.02 (the ray turns at 29 degrees/s from the noise alone) and the hold's stillness reads the pointing ray's own turn with a kernel of that width (30 degrees/s), so that a drift or a correction of the mean costs a share of the term that the policy can learn from. Started from anywhere-tempo-hold-strong's best check, as anywhere-tempo-still was (docs/design.md D48).
+base: anywhere-tempo-still.yaml
+description: anywhere-tempo-still with the action noise at std 0.02 and the hold's stillness read on the pointing ray's turn (sd 30 degrees/s), started from anywhere-tempo-hold-strong's best check
+ppo:
+  init_std: 0.02
+sim:
+  reward:
+    hold_stillness: ray
+    hold_ray_rate_sd_deg: 30.0
+train:
+  total_samples: 1_200_000
