@@ -1,0 +1,9 @@
+# Why: the precision kernels are narrow next to the training noise. At action std 0.05 the pointing ray turns at about 69 degrees/s and the wrist moves at 0.57 m/s from the noise alone, a few degrees of jitter each step, so the last degrees of a point are paid for through a blur (docs/design.md D48). This stage continues the bundled anywhere-sphere on its own targets (uniform in elevation) with the noise brought down to std 0.02, after a critic warm-up, to see whether its bands sharpen without falls, where a longer run at the old noise fell behind the character (D45). It changes only the noise (docs/design.md D49).
+base: anywhere-sphere-elevation.yaml
+description: the bundled anywhere-sphere continued on targets uniform in elevation at action std 0.02, after a critic warm-up, its best check chosen on val_sphere
+ppo:
+  init_std: 0.02
+train:
+  init_policy: anywhere-sphere
+  total_samples: 1_000_000
+  critic_warmup_iterations: 30
