@@ -3,6 +3,9 @@ base: anywhere-sphere-elevation.yaml
 description: the bundled anywhere-sphere continued on targets uniform in elevation at action std 0.02, after a critic warm-up, its best check chosen on val_sphere
 ppo:
   init_std: 0.02
+  # at 0.02 the fixed 3e-4 step moved the policy by a KL of 30-2,000 an update and it fell within 0.1 M samples (D48)
+  learning_rate: 3.0e-5
+  desired_kl: 0.05
 train:
   init_policy: anywhere-sphere
   total_samples: 1_000_000

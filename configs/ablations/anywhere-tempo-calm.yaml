@@ -3,6 +3,9 @@ base: anywhere-tempo-still.yaml
 description: anywhere-tempo-still with the action noise at std 0.02 and the hold's stillness read on the pointing ray's turn (sd 30 degrees/s), started from anywhere-tempo-hold-strong's best check
 ppo:
   init_std: 0.02
+  # at 0.02 the fixed 3e-4 step moved the policy by a KL of 30-2,000 an update and it fell within 0.1 M samples (D48)
+  learning_rate: 3.0e-5
+  desired_kl: 0.05
 sim:
   reward:
     hold_stillness: ray
