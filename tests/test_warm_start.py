@@ -155,3 +155,36 @@ def test_a_critic_warm_up_holds_the_actor_and_trains_the_critic_and_discriminato
     assert trainer.ppo.optimizer.param_groups[0]["lr"] == lr0  # the adaptive step is not fed a frozen actor's KL
     trainer.iterate()  # the third iteration: the actor learns
     assert not all(torch.equal(actor0[k], v) for k, v in trainer.ppo.actor.state_dict().items())
+
+
+@pytest.mark.parametrize("mode", ["freeze", "continue"])
+def test_a_warm_starts_observation_statistics_stay_the_policys_unless_asked_to_go_on(trained, tmp_path, mode):
+    """A policy's actions are a function of its observation statistics: frozen (the default), iterations leave them
+    exactly as the policy had them, so the policy acts as it did with no gradient; "continue" updates them."""
+    exp = tiny()
+    assert exp.train.init_normalizer == "freeze"
+    exp = dataclasses.replace(exp, train=dataclasses.replace(exp.train, init_policy=str(trained), total_samples=64 * 2,
+                                                             critic_warmup_iterations=2, init_normalizer=mode))
+    trainer = Trainer(exp, tmp_path / mode, clips=reference_clips(exp.data), progress=False, tensorboard=False)
+    trainer.record = {**trainer.record, "init_policy": warm_start(trainer.ppo, trainer.env.layout, str(trained),
+                                                                  mode)}
+    source = load_policy(trained)
+    for _ in range(2):
+        trainer.iterate()  # the actor held: only the statistics could move the policy
+    norm = trainer.ppo.obs_normalizer
+    if mode == "freeze":
+        np.testing.assert_array_equal(norm.mean, source.normalizer.mean)
+        np.testing.assert_array_equal(norm.var, source.normalizer.var)
+        obs, _ = trainer.env.reset(seed=5)
+        with torch.no_grad():
+            acted = trainer.ppo.actor(torch.as_tensor(norm.normalize(obs.astype(np.float64)))).numpy()
+        np.testing.assert_allclose(acted, source.act(obs), atol=1e-6)
+    else:
+        assert not np.array_equal(norm.mean, source.normalizer.mean)
+
+
+def test_an_unknown_init_normalizer_is_refused_in_one_line():
+    exp = tiny().to_dict()
+    exp["train"]["init_normalizer"] = "thaw"
+    with pytest.raises(DeixisError, match="train.init_normalizer"):
+        Experiment.from_dict(exp, "bad.yaml")

@@ -7,4 +7,5 @@ sim:
   reward:
     rest_scale: 3.0
 train:
+  init_normalizer: continue  # as it ran: the warm start's observation statistics went on updating (D50)
   init_policy: anywhere-sphere

@@ -7,6 +7,7 @@ ppo:
   learning_rate: 3.0e-5
   desired_kl: 0.05
 train:
+  init_normalizer: freeze  # the policy's own statistics: updating them at the lower noise shrank them by 13 % (D50)
   init_policy: anywhere-sphere
   total_samples: 1_000_000
   critic_warmup_iterations: 30

@@ -5,6 +5,7 @@ sim:
   goal:
     target_elevation_deg: [-75.0, 75.0]
 train:
+  init_normalizer: continue  # as it ran: the warm start's observation statistics went on updating (D50)
   init_policy: runs/anywhere-sphere/policy_best.pt  # deixis train anywhere-sphere --out runs/anywhere-sphere
   total_samples: 3_000_000
   eval_split: val_sphere

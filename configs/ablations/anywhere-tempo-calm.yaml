@@ -11,4 +11,5 @@ sim:
     hold_stillness: ray
     hold_ray_rate_sd_deg: 30.0
 train:
+  init_normalizer: freeze  # the policy's own statistics: updating them at the lower noise shrank them by 13 % (D50)
   total_samples: 1_200_000

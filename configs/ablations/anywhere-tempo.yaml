@@ -9,5 +9,6 @@ sim:
     observe_tempo: true
     tempo_scale: 3.0
 train:
+  init_normalizer: continue  # as it ran: the warm start's observation statistics went on updating (D50)
   init_policy: anywhere
   total_samples: 4_000_000

@@ -6,4 +6,5 @@ sim:
     observer_eye_weights: [0.0, 0.25, 0.5, 0.75, 1.0]
     observer_combine: min
 train:
+  init_normalizer: continue  # as it ran: the warm start's observation statistics went on updating (D50)
   init_policy: context

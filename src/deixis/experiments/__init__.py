@@ -63,6 +63,12 @@ class TrainConfig:
     # start's critic and discriminator start fresh, and a random critic's advantages move a trained actor
     # before the value is learnt (D44). 0 = the actor learns from the first iteration.
     critic_warmup_iterations: int = 0
+    # A warm start's observation statistics: "freeze" keeps the policy's own (its actions are a function of
+    # them, and statistics that go on updating move the policy with no gradient and no trust region: a stage at
+    # a lower action noise shrank them by 13 % in 0.5 M samples, D50); "continue" updates them as a run from
+    # scratch does, counting the policy's samples (how every warm start before D50 ran).
+    init_normalizer: str = "freeze"
+    INIT_NORMALIZERS: ClassVar[tuple[str, ...]] = ("freeze", "continue")
 
     # Valid values (deixis.ranges) of the whole-number fields.
     RANGES: ClassVar[dict[str, Range]] = {
@@ -144,6 +150,7 @@ class Experiment:
                                   "evaluate` may look at; check training on 'val' or 'val360'")
             for section, config in (("ppo", self.ppo), ("amp", self.amp)):
                 check_choice(f"{section}.activation", config.activation, config.ACTIVATIONS)
+            check_choice("train.init_normalizer", self.train.init_normalizer, TrainConfig.INIT_NORMALIZERS)
             for name, value in (("ppo.actor_hidden", self.ppo.actor_hidden), ("ppo.critic_hidden", self.ppo.critic_hidden),
                                 ("amp.hidden", self.amp.hidden)):
                 check_layers(name, value)

@@ -1,5 +1,6 @@
 """A run that starts from a trained policy (``train.init_policy``): its actor (its action std too where the std is
-learnt; a fixed one is the experiment's ``ppo.init_std``) and observation statistics, with
+learnt; a fixed one is the experiment's ``ppo.init_std``) and observation statistics (frozen by default, so that
+the policy's inputs mean what they meant: ``train.init_normalizer``), with
 what the new experiment observes and the policy did not (a new observation, such as the target's withdrawal)
 coming in at zero weight, so that the first iteration acts exactly as the policy did.
 
@@ -38,9 +39,10 @@ def column_map(old_layout: dict[str, list[int]], new_layout: dict[str, slice], w
     return np.array(old_cols, dtype=int), np.array(new_cols, dtype=int)
 
 
-def warm_start(ppo, layout: dict[str, slice], source: str) -> dict[str, Any]:
-    """Load policy ``source`` (a path or a bundled name) into ``ppo``'s actor and observation normaliser (in place).
-    Returns what the run's record keeps: the policy's name, file hash, samples and training targets."""
+def warm_start(ppo, layout: dict[str, slice], source: str, init_normalizer: str = "freeze") -> dict[str, Any]:
+    """Load policy ``source`` (a path or a bundled name) into ``ppo``'s actor and observation normaliser (in place),
+    the normaliser frozen or going on updating (``init_normalizer``, ``train.init_normalizer``). Returns what the
+    run's record keeps: the policy's name, file hash, samples and training targets."""
     where = f"train.init_policy {source}"
     first = "mean_net.0.weight"  # the layer that reads the observation: its width may differ
     policy = load_policy(source)
@@ -63,9 +65,11 @@ def warm_start(ppo, layout: dict[str, slice], source: str) -> dict[str, Any]:
     mean, var = np.zeros(norm.size), np.ones(norm.size)
     mean[new_cols], var[new_cols] = policy.normalizer.mean[old_cols], policy.normalizer.var[old_cols]
     norm.mean, norm.var = mean, var
-    # The statistics count as the policy's samples, so they go on as they were (frozen past
-    # ppo.normalizer_max_samples); a new feature keeps mean 0 and variance 1: it reads as it is.
-    norm.count = float(policy.meta.get("samples", 0))
+    # Frozen (train.init_normalizer "freeze"): the statistics stay the policy's, as if past
+    # ppo.normalizer_max_samples. "continue": they count as the policy's samples and go on updating. A new
+    # feature keeps mean 0 and variance 1 either way: it reads as it is.
+    frozen = init_normalizer == "freeze"
+    norm.count = max(float(policy.meta.get("samples", 0)), ppo.config.normalizer_max_samples if frozen else 0.0)
     path = policy_path(source)
     return {"policy": source, "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
             "samples": int(policy.meta.get("samples", 0)), "experiment": policy.meta.get("experiment"),
