@@ -119,7 +119,7 @@ def test_the_gradient_is_clipped_to_max_grad_norm():
     ppo.update(make_rollout(ppo))
     after = [*ppo.actor.parameters(), *ppo.critic.parameters()]
     moved = torch.sqrt(sum(((a - b) ** 2).sum() for a, b in zip(after, before)))
-    assert float(moved) == pytest.approx(1e-2 * 0.01, rel=1e-3)  # lr x the clipped norm
+    assert float(moved.detach()) == pytest.approx(1e-2 * 0.01, rel=1e-3)  # lr x the clipped norm
 
 
 def test_the_learning_rate_adapts_to_the_kl_within_its_bounds():
@@ -139,6 +139,29 @@ def test_the_learning_rate_adapts_to_the_kl_within_its_bounds():
     assert lr() == pytest.approx(1e-6)  # floored at 1e-6
     rollout = make_rollout(ppo)
     assert ppo.update(rollout)["learning_rate"] == lr()
+
+
+def test_a_critic_step_of_its_own_stays_fixed_while_the_actors_adapts():
+    """ppo.critic_learning_rate: the critic trains at its own fixed step in its own Adam group; the adaptive
+    step (desired_kl) shrinks and grows the actor's alone. Without it, one group holds both (as before)."""
+    torch.manual_seed(0)
+    shared = PPO(OBS, ACT, PPOConfig(actor_hidden=[8], critic_hidden=[8], desired_kl=0.01))
+    assert len(shared.optimizer.param_groups) == 1
+    ppo = PPO(OBS, ACT, PPOConfig(actor_hidden=[8], critic_hidden=[8], learning_rate=3e-5, desired_kl=0.01,
+                                  critic_learning_rate=3e-4))
+    actor_group, critic_group = ppo.optimizer.param_groups
+    assert {id(p) for p in actor_group["params"]} == {id(p) for p in ppo.actor.parameters()}
+    assert {id(p) for p in critic_group["params"]} == {id(p) for p in ppo.critic.parameters()}
+    for _ in range(5):
+        ppo._adapt_learning_rate(1.0)  # far over the target: the actor's step shrinks
+    assert actor_group["lr"] == pytest.approx(3e-5 / 1.5**5) and critic_group["lr"] == 3e-4
+    for _ in range(20):
+        ppo._adapt_learning_rate(0.0)
+    assert actor_group["lr"] == pytest.approx(1e-2) and critic_group["lr"] == 3e-4
+    # the update steps both groups, each at its own rate, and reports the actor's
+    critic0 = [p.detach().clone() for p in ppo.critic.parameters()]
+    assert ppo.update(make_rollout(ppo))["learning_rate"] == actor_group["lr"]
+    assert any(not torch.equal(a, b) for a, b in zip(ppo.critic.parameters(), critic0))
 
 
 def test_acting_samples_around_the_mean_and_deterministic_acting_is_the_mean():

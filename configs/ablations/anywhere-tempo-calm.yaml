@@ -6,6 +6,7 @@ ppo:
   # at 0.02 the fixed 3e-4 step moved the policy by a KL of 30-2,000 an update and it fell within 0.1 M samples (D48)
   learning_rate: 3.0e-5
   desired_kl: 0.05
+  critic_learning_rate: 3.0e-4  # the recipe's step: the adapted actor step (1e-6) starved the value regression (D51)
 sim:
   reward:
     hold_stillness: ray

@@ -31,6 +31,9 @@ class PPOConfig:
     learn_std: bool = False
     learning_rate: float = 3e-4
     desired_kl: float | None = None  # if set, adapt the learning rate so each minibatch step moves ~ this KL
+    # The critic's own fixed step; None = the actor's (one step for both, adapted together with desired_kl).
+    # A small adapted actor step otherwise starves the value regression (D51).
+    critic_learning_rate: float | None = None
     gamma: float = 0.95
     gae_lambda: float = 0.95
     clip_ratio: float = 0.2
@@ -48,6 +51,7 @@ class PPOConfig:
     # Valid values (deixis.ranges, checked by the experiment loader); layer sizes: lists of whole numbers >= 1.
     RANGES: ClassVar[dict[str, Range]] = {
         "init_std": positive(), "learning_rate": positive(), "desired_kl": positive(optional=True),
+        "critic_learning_rate": positive(optional=True),
         "gamma": discount(), "gae_lambda": discount(), "clip_ratio": positive(), "epochs": at_least(1),
         "minibatch_size": at_least(1), "value_coef": non_negative(), "entropy_coef": non_negative(),
         "action_bound_coef": non_negative(), "max_grad_norm": positive(), "reward_scale": positive(),
@@ -114,7 +118,12 @@ class PPO:
         self.actor = Actor(obs_size, act_size, c.actor_hidden, c.activation, c.init_std, c.learn_std)
         self.critic = Critic(obs_size, c.critic_hidden, c.activation)
         self.obs_normalizer = RunningNormalizer(obs_size, clip=c.obs_clip)
-        self.optimizer = torch.optim.Adam([*self.actor.parameters(), *self.critic.parameters()], lr=c.learning_rate)
+        if c.critic_learning_rate is None:  # one group: the actor's step, adapted, is the critic's
+            groups = [{"params": [*self.actor.parameters(), *self.critic.parameters()]}]
+        else:  # the actor's group first: it is the one the adaptive step changes and the logs report
+            groups = [{"params": list(self.actor.parameters())},
+                      {"params": list(self.critic.parameters()), "lr": c.critic_learning_rate, "fixed": True}]
+        self.optimizer = torch.optim.Adam(groups, lr=c.learning_rate)
 
     # ----- acting -------------------------------------------------------------------------------
     @torch.no_grad()
@@ -198,6 +207,8 @@ class PPO:
         """Shrink the step when the policy moved too far, grow it when it hardly moved (factor 1.5)."""
         target = self.config.desired_kl
         for group in self.optimizer.param_groups:
+            if group.get("fixed"):
+                continue
             if kl > 2.0 * target:
                 group["lr"] = max(group["lr"] / 1.5, 1e-6)
             elif kl < 0.5 * target:
