@@ -10,4 +10,3 @@ train:
   init_normalizer: freeze
   init_policy: runs/context-sighting-more/policy.pt  # deixis train configs/ablations/context-sighting-more.yaml --out runs/context-sighting-more
   total_samples: 1_000_000
-  critic_warmup_iterations: 30
