@@ -8,4 +8,4 @@ sim:
     rest_scale: 3.0
 train:
   init_normalizer: continue  # as it ran: the warm start's observation statistics went on updating (D50)
-  init_policy: anywhere-sphere
+  init_policy: runs/anywhere-sphere/policy_best.pt  # the anywhere-sphere bundled in its day (sha256 3d9f4e16...; deixis train anywhere-sphere --out runs/anywhere-sphere)

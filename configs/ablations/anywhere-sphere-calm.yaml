@@ -9,6 +9,6 @@ ppo:
   critic_learning_rate: 3.0e-4  # the recipe's step: the adapted actor step (1e-6) starved the value regression (D51)
 train:
   init_normalizer: freeze  # the policy's own statistics: updating them at the lower noise shrank them by 13 % (D50)
-  init_policy: anywhere-sphere
+  init_policy: runs/anywhere-sphere-elevation/policy_best.pt  # the anywhere-sphere bundled in its day (deixis train configs/ablations/anywhere-sphere-elevation.yaml --out runs/anywhere-sphere-elevation)
   total_samples: 1_000_000
   critic_warmup_iterations: 30

@@ -2,6 +2,6 @@
 base: anywhere-sphere-elevation.yaml
 description: the bundled anywhere-sphere continued on targets uniform in elevation from the eye, after a critic warm-up, its best check chosen on val_sphere
 train:
-  init_policy: anywhere-sphere
+  init_policy: runs/anywhere-sphere-elevation/policy_best.pt  # the anywhere-sphere bundled in its day (deixis train configs/ablations/anywhere-sphere-elevation.yaml --out runs/anywhere-sphere-elevation)
   total_samples: 2_000_000
   critic_warmup_iterations: 30
