@@ -166,11 +166,8 @@ def test_a_warm_starts_observation_statistics_stay_the_policys_unless_asked_to_g
     exp = dataclasses.replace(exp, train=dataclasses.replace(exp.train, init_policy=str(trained), total_samples=64 * 2,
                                                              critic_warmup_iterations=2, init_normalizer=mode))
     trainer = Trainer(exp, tmp_path / mode, clips=reference_clips(exp.data), progress=False, tensorboard=False)
-    trainer.record = {**trainer.record, "init_policy": warm_start(trainer.ppo, trainer.env.layout, str(trained),
-                                                                  mode)}
     source = load_policy(trained)
-    for _ in range(2):
-        trainer.iterate()  # the actor held: only the statistics could move the policy
+    trainer.train()  # the trainer's own warm start, then two iterations with the actor held
     norm = trainer.ppo.obs_normalizer
     if mode == "freeze":
         np.testing.assert_array_equal(norm.mean, source.normalizer.mean)
