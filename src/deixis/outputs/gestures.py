@@ -25,8 +25,9 @@ analysis padding only (nothing of it is written): its first frame (the rest pose
 before it, or for as long as the motion when that is longer, and after it the motion played backwards (the hand
 goes back to rest the way it came) and rest held as long again. The segmenter reads the hand's rest position
 from the lowest tenth of the frames, so rest must not be a minority of the padded take: a long hold (a 14 s
-motion with a 1 s pad) once made the held pointing pose the "rest", and no movement was found. Times are reported on the written motion; a phase the padding supplies (a hold that lasts to the file's
-end has no ``hold_end`` and ``end`` in it) is ``None``.
+motion with a 1 s pad) once made the held pointing pose the "rest", and no movement was found. Times are
+reported on the written motion; a phase the padding supplies (a hold that lasts to the file's end has no
+``hold_end`` and ``end`` in it) is ``None``.
 """
 
 from __future__ import annotations

@@ -155,7 +155,9 @@ class PointingVecEnv(VectorEnv):
         # RSI start), which the tempo term needs.
         self.rise = np.ones(n)
         self.stroke_from = np.zeros(n)
-        self._last_ray = np.tile([1.0, 0.0, 0.0], (n, 1))  # the pointing ray's direction after the last step or reset
+        # The pointing ray's direction after the last step or reset: kept only where the hold reads its turn.
+        self._tracks_ray = cfg.reward.w_hold > 0 and cfg.reward.hold_stillness == "ray"
+        self._last_ray = np.tile([1.0, 0.0, 0.0], (n, 1))
         self.stroke_seen = np.zeros(n, dtype=bool)
         self.target = np.zeros((n, 3))  # world frame
         self.hand = np.zeros(n, dtype=int)  # index into HANDS
@@ -200,7 +202,8 @@ class PointingVecEnv(VectorEnv):
             kin = self._kinematics()
             obs = self._observe(kin)
             info = self.evaluate_rewards(kin)
-            self._last_ray = rw.ray_direction(*self._ray(kin))  # where the next step's turn is read from
+            if self._tracks_ray:  # where the next step's turn is read from
+                self._last_ray = rw.ray_direction(*self._ray(kin))
         reward = info.pop("reward")
         reward[blown] = 0.0
         for key in info:
@@ -525,7 +528,8 @@ class PointingVecEnv(VectorEnv):
         if self.n_context:  # after the goal, so that the goals drawn per seed match a context-free env's
             self._draw_context(ids, options)
         self.withdraw_at[ids] = self._draw_withdrawal(ids, clip, start_time, own_target, options)
-        self._last_ray[ids] = rw.ray_direction(*self._ray(kin, ids))
+        if self._tracks_ray:
+            self._last_ray[ids] = rw.ray_direction(*self._ray(kin, ids))
         self._observe(kin, ids)
         if cfg.mode == "amp":
             self._amp_history[ids] = np.nan_to_num(self.current_amp_features(ids))[:, None, :]

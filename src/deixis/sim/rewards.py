@@ -92,6 +92,7 @@ def ray_turn_rate(before: np.ndarray, after: np.ndarray, dt: float) -> np.ndarra
     cross = np.linalg.norm(np.cross(before, after), axis=-1)
     return np.arctan2(cross, np.sum(before * after, axis=-1)) / dt
 
+
 def reading_angles(pose: Pose, hand_index: np.ndarray, objects: np.ndarray,
                    view: str = DEFAULT_VIEWPOINT, eye_weight: float | None = None) -> np.ndarray:
     """Angles (N, K, rad) between the ``bayes`` observer's reading ray, from viewpoint ``view`` (with its own eye

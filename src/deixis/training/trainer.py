@@ -277,8 +277,8 @@ class Trainer:
         elif t.init_policy:  # a resumed run has it in its checkpoint; a bad one stops before the folder exists
             from deixis.training.warm_start import warm_start
 
-            self.record = {**self.record, "init_policy": warm_start(self.ppo, self.env.layout, t.init_policy,
-                                                                           t.init_normalizer)}
+            start = warm_start(self.ppo, self.env.layout, t.init_policy, t.init_normalizer)
+            self.record = {**self.record, "init_policy": start}
         self.out.mkdir(parents=True, exist_ok=True)
         write_text_atomic(self.out / "experiment.json", json.dumps(self.exp.to_dict(), indent=2))
         writer = self._writer()
