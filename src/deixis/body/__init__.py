@@ -27,6 +27,11 @@ END_EFFECTORS = ("right_wrist", "left_wrist", "right_ankle", "left_ankle")
 KEY_BODIES = ("right_wrist", "left_wrist", "right_ankle", "left_ankle", "neck")
 
 
+def mirror_name(name: str) -> str:
+    """A joint's, body's or site's name on the other side (``left_elbow`` <-> ``right_elbow``; ``neck`` stays)."""
+    return name.replace("right_", "@").replace("left_", "right_").replace("@", "left_")
+
+
 def asset_xml() -> str:
     return resources.files(__name__).joinpath(ASSET).read_text()
 
@@ -127,12 +132,21 @@ class Humanoid:
         perm = np.arange(N_JOINTS)
         sign = np.ones(N_JOINTS)
         for i, name in enumerate(self.joint_names):
-            other = name.replace("right_", "@").replace("left_", "right_").replace("@", "left_")
-            perm[i] = self.joint_index[other]
+            perm[i] = self.joint_index[mirror_name(name)]
             # Reflection through the xz-plane keeps rotations about y and flips those about x and z.
             axis = self.joint_axes[i]
             sign[i] = 1.0 if abs(axis[1]) > 0.5 else -1.0
         return perm, sign
+
+    @functools.cached_property
+    def mirror_body_order(self) -> np.ndarray:
+        """For each body (``body_names`` order), the index of its mirror image (left and right swapped)."""
+        return np.array([self.body_names.index(mirror_name(n)) for n in self.body_names])
+
+    @property
+    def joint_mirror_map(self) -> tuple[np.ndarray, np.ndarray]:
+        """(perm, sign) with ``joints[..., perm] * sign`` the mirror image of joint angles (or of actions)."""
+        return self._mirror_perm.copy(), self._mirror_sign.copy()
 
     def mirror_joints(self, joints: np.ndarray) -> np.ndarray:
         """Left-right mirror image of joint angles (..., 28)."""

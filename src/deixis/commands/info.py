@@ -122,6 +122,9 @@ def policy_lines(policy, bundled: str | None = None) -> list[str]:
     lines.append(f"  goal       {goal}; {len(meta.get('train_targets', []))} training targets recorded")
     rule = sim.get("pointing_rule", "forearm")
     lines.append(f"  rule       {rule_label(rule)} ({RULE_RAYS[rule]}); hand {sim.get('hand', 'clip')}")
+    if policy.mirrored_hand:
+        lines.append(f"  mirrored hand: {policy.mirrored_hand} (its episodes run as the mirror image of the other hand's; "
+                     "`deixis mirror`, docs/design.md D57)")
     lines += spread_lines(bundled)
     if record is None:
         lines.append("  record     none: trained before deixis wrote training records (no command, code revision, "

@@ -94,7 +94,39 @@ def _graph_module(policy):
             z = torch.clamp((obs.to(torch.float64) - self.obs_mean) / self.obs_std, -self.clip, self.clip)
             return torch.clamp(self.mean_net(z.to(torch.float32)), -1.0, 1.0)
 
-    return NormalisedActor().eval()
+    actor = NormalisedActor().eval()
+    return _mirrored_module(policy, actor) if policy.mirrored_hand else actor
+
+
+def _mirrored_module(policy, actor):
+    """``actor`` run as ``Policy.act`` runs a mirrored policy: the mirrored hand's rows reflected in, the
+    actor's action for them reflected out (constant gathers and signs, then a select on the hand's one-hot)."""
+    import torch
+    from torch import nn
+
+    from deixis.body import HANDS, humanoid
+    from deixis.sim.observations import mirror_map
+
+    obs_perm, obs_sign = mirror_map(policy.obs_layout)
+    act_perm, act_sign = humanoid().joint_mirror_map
+    hand_column = policy.obs_layout["hand"].start + HANDS.index(policy.mirrored_hand)
+
+    class MirroredActor(nn.Module):
+        def __init__(self) -> None:
+            super().__init__()
+            self.actor = actor
+            self.register_buffer("obs_perm", torch.as_tensor(obs_perm, dtype=torch.int64))
+            self.register_buffer("obs_sign", torch.as_tensor(obs_sign, dtype=torch.float32))
+            self.register_buffer("act_perm", torch.as_tensor(act_perm, dtype=torch.int64))
+            self.register_buffer("act_sign", torch.as_tensor(act_sign, dtype=torch.float32))
+
+        def forward(self, obs: torch.Tensor) -> torch.Tensor:
+            mirrored = obs[:, hand_column:hand_column + 1] > 0.5
+            reflected = torch.index_select(obs, 1, self.obs_perm) * self.obs_sign.to(obs.dtype)
+            action = self.actor(torch.where(mirrored, reflected, obs))
+            return torch.where(mirrored, torch.index_select(action, 1, self.act_perm) * self.act_sign, action)
+
+    return MirroredActor().eval()
 
 
 def _quat_mat(q):
@@ -421,6 +453,7 @@ def describe(policy, onnx_name: str) -> dict[str, Any]:
                     "pd_unclamped_damping": config.physics.pd_unclamped_damping},
         "policy": {
             "experiment": policy.name, "source": policy.source, "mode": config.mode,
+            "mirrored_hand": policy.mirrored_hand,
             "samples": meta.get("samples"), "iterations": meta.get("iterations"), "seed": meta.get("seed"),
             "wall_seconds": meta.get("wall_seconds"),
             "training": {"command": training.get("command"), "commit": env.get("git_commit"),

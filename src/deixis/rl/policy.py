@@ -38,6 +38,7 @@ class Policy:
         self.normalizer = normalizer
         self.meta = meta
         self.source = ""  # "bundled", or the file it was loaded from
+        self._mirror_map: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def name(self) -> str:
@@ -55,6 +56,38 @@ class Policy:
     def obs_size(self) -> int:
         return self.normalizer.size
 
+    @property
+    def mirrored_hand(self) -> str | None:
+        """The hand whose episodes this policy runs as the mirror image of the other hand's (``meta['mirror']``),
+        or None: each hand runs on the actor as trained."""
+        return self.meta.get("mirror")
+
+    def mirrored(self, hand: str | None) -> "Policy":
+        """A copy of this policy that runs ``hand``'s episodes as the mirror image of the other hand's: its
+        observation is reflected (``sim.observations.mirror_map``), the actor acts for the other hand, and the
+        action is reflected back (``Humanoid.mirror_joints``). ``None`` runs both hands as trained."""
+        from deixis.body import HANDS
+
+        if hand is not None and hand not in HANDS:
+            raise DeixisError(f"the mirrored hand must be one of {', '.join(HANDS)} (or none), got {hand!r}")
+        if hand is not None and "hand" not in self.obs_layout:
+            raise DeixisError(f"policy {self.name!r} does not observe its pointing hand, so it has no hand to mirror")
+        meta = {**self.meta, "mirror": hand}
+        if hand is None:
+            meta.pop("mirror")
+        copy = Policy(self.actor, self.normalizer, meta)
+        copy.source = self.source
+        return copy
+
+    def mirror_rows(self, obs: np.ndarray) -> np.ndarray:
+        """Which rows of raw observations (N, D) are the mirrored hand's (all False for an unmirrored policy)."""
+        from deixis.body import HANDS
+
+        hand = self.mirrored_hand
+        if hand is None:
+            return np.zeros(len(obs), bool)
+        return obs[:, self.obs_layout["hand"].start + HANDS.index(hand)] > 0.5
+
     @torch.no_grad()
     def act(self, obs: np.ndarray, deterministic: bool = True, rng: np.random.Generator | None = None) -> np.ndarray:
         """Actions for raw observations (N, D) or (D,). Stochastic actions add the training noise (std).
@@ -65,15 +98,29 @@ class Policy:
         single = obs.ndim == 1
         if obs.shape[-1] != self.obs_size:
             raise ValueError(f"policy {self.name!r} expects observations of size {self.obs_size}, got {obs.shape[-1]}")
+        obs = np.atleast_2d(obs)
+        rows = self.mirror_rows(obs)
+        if rows.any():
+            from deixis.sim.observations import mirror_map
+
+            if self._mirror_map is None:
+                self._mirror_map = mirror_map(self.obs_layout)
+            perm, sign = self._mirror_map
+            obs = obs.copy()
+            obs[rows] = obs[rows][:, perm] * sign
         threads = torch.get_num_threads()
         torch.set_num_threads(ACT_THREADS)
         try:
-            mean = self.actor(torch.as_tensor(self.normalizer.normalize(np.atleast_2d(obs)))).numpy()
+            mean = self.actor(torch.as_tensor(self.normalizer.normalize(obs))).numpy()
         finally:
             torch.set_num_threads(threads)
         if not deterministic:
             rng = rng or np.random.default_rng()
             mean = mean + rng.normal(size=mean.shape) * self.actor.log_std.exp().numpy()
+        if rows.any():
+            from deixis.body import humanoid
+
+            mean[rows] = humanoid().mirror_joints(mean[rows])
         actions = np.clip(mean, -1.0, 1.0)
         return actions[0] if single else actions
 
@@ -128,6 +175,18 @@ def load_policy(path: str | Path) -> Policy:
                                 "reads 1 once the target is withdrawn, design D31); train it again with `deixis train`")
     policy.source = "bundled" if path.resolve().parent == bundled_folder().resolve() else str(path)
     return policy
+
+
+def write_mirrored_policy(source: str | Path, hand: str | None, out: str | Path) -> Policy:
+    """Copy policy file ``source`` (a path or bundled name) to ``out`` (atomically) with its mirrored hand set
+    to ``hand`` (``Policy.mirrored``; None: both hands as trained); the weights are the same tensors. Returns the
+    copy as loaded."""
+    policy = load_policy(source).mirrored(hand)  # checks the file and the hand first
+    state = torch.load(_resolve(source), map_location="cpu", weights_only=True)
+    state["meta"] = _plain(policy.meta)
+    with atomic_path(Path(out)) as tmp:
+        torch.save(state, tmp)
+    return load_policy(out)
 
 
 def _load_problem(err: Exception) -> str:

@@ -147,3 +147,54 @@ def aim_observation(heading: np.ndarray, origin: np.ndarray, tip: np.ndarray, ta
     norms = np.linalg.norm(vectors, axis=-1, keepdims=True)
     units = np.divide(vectors, norms, out=np.zeros_like(vectors), where=norms > 1e-9)
     return to_frame(heading, units).reshape(len(origin), AIM_DIM)
+
+
+# ----- the left-right mirror image of an observation ---------------------------------------------------------
+def mirror_map(layout: dict[str, slice]) -> tuple[np.ndarray, np.ndarray]:
+    """(perm, sign) such that ``obs[..., perm] * sign`` is the observation of the mirror-image character (its
+    left and right swapped, reflected through its heading frame's xz-plane) in the mirror-image scene.
+
+    Under that reflection M = diag(1, -1, 1) positions, linear velocities and the tangent/normal rotation
+    features (M R M's x and z columns are M times R's) flip their y, while angular velocities, being axial
+    vectors (det(M) M w), flip x and z; bodies trade places with their mirror images and the one-hot hand swaps.
+    Every block of ``layout`` must be known here, so that a new observation cannot be mirrored by mistake."""
+    h = humanoid()
+    size = max(s.stop for s in layout.values())
+    perm, sign = np.arange(size), np.ones(size)
+    flip_y, flip_xz = np.array([1.0, -1.0, 1.0]), np.array([-1.0, 1.0, -1.0])
+    bodies = h.mirror_body_order
+
+    def per_body(block: slice, width: int, body_index: np.ndarray, body_sign: np.ndarray) -> None:
+        # body k's features sit at block.start + width * k; body_index maps each slot's body to its mirror's slot
+        for k, other in enumerate(body_index):
+            dst = slice(block.start + width * k, block.start + width * (k + 1))
+            perm[dst] = block.start + width * other + np.arange(width)
+            sign[dst] = body_sign
+
+    for name, block in layout.items():
+        if name in ("root_height", "phase", "target_withdrawn", "tempo"):
+            continue  # unchanged by a reflection
+        if name == "body_pos":  # the 14 non-root bodies, pelvis excluded
+            per_body(block, 3, bodies[1:] - 1, flip_y)
+        elif name == "body_rot":
+            per_body(block, 6, bodies, np.tile(flip_y, 2))
+        elif name == "body_linvel":
+            per_body(block, 3, bodies, flip_y)
+        elif name == "body_angvel":
+            per_body(block, 3, bodies, flip_xz)
+        elif name == "target":
+            sign[block] = flip_y
+        elif name == "hand":
+            perm[block] = block.start + np.array([HANDS.index(mirror_hand(hand)) for hand in HANDS])
+        elif name == "context":  # slots of (x, y, z, mask)
+            sign[block] = np.tile([1.0, -1.0, 1.0, 1.0], (block.stop - block.start) // CONTEXT_SLOT_DIM)
+        elif name == "aim":  # two unit vectors
+            sign[block] = np.tile(flip_y, 2)
+        else:
+            raise ValueError(f"no mirror image is defined for the observation block {name!r}")
+    return perm, sign
+
+
+def mirror_hand(hand: str) -> str:
+    """The other hand."""
+    return HANDS[1 - HANDS.index(hand)]
