@@ -186,3 +186,48 @@ def test_the_onnx_bundle_of_a_mirrored_policy_mirrors_too(tmp_path):
              "hand": np.array([[1.0, 0.0], [0.0, 1.0]])}
     action, built = state.run(None, feeds)
     np.testing.assert_allclose(action, policy.act(built), atol=1e-5)
+
+
+class RecordingEnv(PointingVecEnv):
+    """A pointing env that keeps the actions it was stepped with."""
+
+    def step(self, actions):
+        self.received.append(np.array(actions))
+        return super().step(actions)
+
+
+def test_a_mirrored_rollout_stores_one_hand_and_steps_the_env_with_reflected_actions():
+    from deixis.rl.policy import HandMirror
+    from deixis.rl.ppo import PPO, PPOConfig, collect_rollout
+
+    env = RecordingEnv(num_envs=6, config={"mode": "task", "goal": {"hand": "random"}})
+    env.received = []
+    obs, _ = env.reset(seed=4)
+    hand = env.layout["hand"]
+    assert obs[:, hand.start].min() == 0 and obs[:, hand.start].max() == 1  # both hands in the batch
+    torch.manual_seed(0)
+    ppo = PPO(obs.shape[1], 28, PPOConfig(actor_hidden=[16], critic_hidden=[16]))
+    torch.nn.init.normal_(ppo.actor.mean_net[-1].weight, std=0.05)
+    left = obs[:, hand.start + HANDS.index("left")] > 0.5
+    mirror = HandMirror(env.layout, "left")
+    rollout, _ = collect_rollout(env, ppo, obs, 3, mirror=mirror)
+    stored = rollout.raw_obs[0]
+    np.testing.assert_allclose(stored, mirror.observations(obs, left), atol=1e-6)  # the left rows, reflected
+    assert (stored[:, hand.start + HANDS.index("right")] == 1).all()  # every stored row is a right-hand one
+    first = rollout.actions[0].numpy()
+    np.testing.assert_allclose(env.received[0][left], humanoid().mirror_joints(first[left]), atol=1e-6)
+    np.testing.assert_array_equal(env.received[0][~left], first[~left])
+
+
+def test_a_mirrored_training_writes_a_mirrored_policy(tmp_path):
+    from deixis.experiments import Experiment
+    from deixis.training.trainer import Trainer
+
+    d = {"name": "tiny-mirror", "data": {"source": "demo"}, "sim": {"mode": "task", "goal": {"hand": "random"}},
+         "ppo": {"actor_hidden": [16], "critic_hidden": [16], "epochs": 1, "minibatch_size": 64},
+         "train": {"num_envs": 4, "steps_per_iteration": 8, "total_samples": 64, "eval_episodes": 2,
+                   "mirror_hand": "left"}}
+    Trainer(Experiment.from_dict(d), tmp_path / "run", progress=False, tensorboard=False).train()
+    assert load_policy(tmp_path / "run" / "policy.pt").mirrored_hand == "left"
+    with pytest.raises(DeixisError, match="train.mirror_hand"):
+        Experiment.from_dict({**d, "train": {**d["train"], "mirror_hand": "both"}})

@@ -69,6 +69,11 @@ class TrainConfig:
     # scratch does, counting the policy's samples (how every warm start before D50 ran).
     init_normalizer: str = "freeze"
     INIT_NORMALIZERS: ClassVar[tuple[str, ...]] = ("freeze", "continue")
+    # "left" or "right": that hand's episodes are seen and acted on as the mirror image of the other hand's, so
+    # the actor learns one hand from both hands' episodes, and the policy file runs them so (D57). None = each
+    # hand as itself.
+    mirror_hand: str | None = None
+    MIRROR_HANDS: ClassVar[tuple[str, ...]] = ("right", "left")
 
     # Valid values (deixis.ranges) of the whole-number fields.
     RANGES: ClassVar[dict[str, Range]] = {
@@ -151,6 +156,8 @@ class Experiment:
             for section, config in (("ppo", self.ppo), ("amp", self.amp)):
                 check_choice(f"{section}.activation", config.activation, config.ACTIVATIONS)
             check_choice("train.init_normalizer", self.train.init_normalizer, TrainConfig.INIT_NORMALIZERS)
+            if self.train.mirror_hand is not None:
+                check_choice("train.mirror_hand", self.train.mirror_hand, TrainConfig.MIRROR_HANDS)
             for name, value in (("ppo.actor_hidden", self.ppo.actor_hidden), ("ppo.critic_hidden", self.ppo.critic_hidden),
                                 ("amp.hidden", self.amp.hidden)):
                 check_layers(name, value)

@@ -30,6 +30,41 @@ DEFAULT_POLICY = "anywhere"
 ACT_THREADS = 1
 
 
+class HandMirror:
+    """Runs one hand's rows as the mirror image of the other hand's (design D57): ``observations`` reflects
+    those rows of raw observations (N, D) into the other hand's view, ``actions`` reflects the actor's actions
+    for them back. The humanoid is left-right symmetric, so the reflected episode is one the actor knows."""
+
+    def __init__(self, layout: dict[str, slice], hand: str) -> None:
+        from deixis.body import HANDS, humanoid
+        from deixis.sim.observations import mirror_map
+
+        if hand not in HANDS:
+            raise DeixisError(f"the mirrored hand must be one of {', '.join(HANDS)} (or none), got {hand!r}")
+        if "hand" not in layout:
+            raise DeixisError("this observation does not hold the pointing hand, so there is no hand to mirror")
+        self.hand = hand
+        self._column = layout["hand"].start + HANDS.index(hand)
+        self._obs_perm, self._obs_sign = mirror_map(layout)
+        self._act_perm, self._act_sign = humanoid().joint_mirror_map
+
+    def rows(self, obs: np.ndarray) -> np.ndarray:
+        """Which rows of raw observations (N, D) are the mirrored hand's."""
+        return np.asarray(obs)[:, self._column] > 0.5
+
+    def observations(self, obs: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """A copy of ``obs`` with ``rows`` reflected."""
+        out = np.array(obs, dtype=np.float64, copy=True)
+        out[rows] = out[rows][:, self._obs_perm] * self._obs_sign
+        return out
+
+    def actions(self, actions: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """A copy of ``actions`` (N, 28) with ``rows`` reflected."""
+        out = np.array(actions, copy=True)
+        out[rows] = out[rows][:, self._act_perm] * self._act_sign
+        return out
+
+
 class Policy:
     """A trained actor with its observation normaliser."""
 
@@ -38,7 +73,7 @@ class Policy:
         self.normalizer = normalizer
         self.meta = meta
         self.source = ""  # "bundled", or the file it was loaded from
-        self._mirror_map: tuple[np.ndarray, np.ndarray] | None = None
+        self._mirror: HandMirror | None = None
 
     @property
     def name(self) -> str:
@@ -66,12 +101,10 @@ class Policy:
         """A copy of this policy that runs ``hand``'s episodes as the mirror image of the other hand's: its
         observation is reflected (``sim.observations.mirror_map``), the actor acts for the other hand, and the
         action is reflected back (``Humanoid.mirror_joints``). ``None`` runs both hands as trained."""
-        from deixis.body import HANDS
-
-        if hand is not None and hand not in HANDS:
-            raise DeixisError(f"the mirrored hand must be one of {', '.join(HANDS)} (or none), got {hand!r}")
         if hand is not None and "hand" not in self.obs_layout:
             raise DeixisError(f"policy {self.name!r} does not observe its pointing hand, so it has no hand to mirror")
+        if hand is not None:
+            HandMirror(self.obs_layout, hand)  # a bad hand is refused here
         meta = {**self.meta, "mirror": hand}
         if hand is None:
             meta.pop("mirror")
@@ -79,14 +112,14 @@ class Policy:
         copy.source = self.source
         return copy
 
-    def mirror_rows(self, obs: np.ndarray) -> np.ndarray:
-        """Which rows of raw observations (N, D) are the mirrored hand's (all False for an unmirrored policy)."""
-        from deixis.body import HANDS
-
-        hand = self.mirrored_hand
-        if hand is None:
-            return np.zeros(len(obs), bool)
-        return obs[:, self.obs_layout["hand"].start + HANDS.index(hand)] > 0.5
+    @property
+    def mirror(self) -> HandMirror | None:
+        """The reflection of the mirrored hand's rows, or None for a policy that runs both hands as trained."""
+        if self.mirrored_hand is None:
+            return None
+        if self._mirror is None:
+            self._mirror = HandMirror(self.obs_layout, self.mirrored_hand)
+        return self._mirror
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, deterministic: bool = True, rng: np.random.Generator | None = None) -> np.ndarray:
@@ -99,15 +132,10 @@ class Policy:
         if obs.shape[-1] != self.obs_size:
             raise ValueError(f"policy {self.name!r} expects observations of size {self.obs_size}, got {obs.shape[-1]}")
         obs = np.atleast_2d(obs)
-        rows = self.mirror_rows(obs)
+        mirror = self.mirror
+        rows = mirror.rows(obs) if mirror is not None else np.zeros(len(obs), bool)
         if rows.any():
-            from deixis.sim.observations import mirror_map
-
-            if self._mirror_map is None:
-                self._mirror_map = mirror_map(self.obs_layout)
-            perm, sign = self._mirror_map
-            obs = obs.copy()
-            obs[rows] = obs[rows][:, perm] * sign
+            obs = mirror.observations(obs, rows)
         threads = torch.get_num_threads()
         torch.set_num_threads(ACT_THREADS)
         try:
@@ -118,9 +146,7 @@ class Policy:
             rng = rng or np.random.default_rng()
             mean = mean + rng.normal(size=mean.shape) * self.actor.log_std.exp().numpy()
         if rows.any():
-            from deixis.body import humanoid
-
-            mean[rows] = humanoid().mirror_joints(mean[rows])
+            mean = mirror.actions(mean, rows)
         actions = np.clip(mean, -1.0, 1.0)
         return actions[0] if single else actions
 

@@ -229,24 +229,39 @@ class PPO:
 StepHook = Callable[[dict, np.ndarray, np.ndarray, np.ndarray], None]
 
 
-def collect_rollout(env, ppo: PPO, obs: np.ndarray, steps: int, on_step: StepHook | None = None):
+def collect_rollout(env, ppo: PPO, obs: np.ndarray, steps: int, on_step: StepHook | None = None,
+                    mirror=None):
     """Run ``steps`` steps of every env with the current policy. Returns (rollout, the next observation).
 
     ``on_step(info, reward, terminated, truncated)`` sees every step's info (reward terms, AMP features).
     The env must reset finished episodes within the same step and report ``info["final_obs"]``.
+    ``mirror`` (a ``rl.policy.HandMirror``, ``train.mirror_hand``): its hand's rows are seen, acted on and
+    stored as the mirror image of the other hand's, and their actions reflected back for the env, so the actor
+    and critic learn one hand from both hands' episodes.
     """
+    def seen(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """(what the actor sees, which rows were reflected) of raw observations."""
+        if mirror is None:
+            return raw, None
+        rows = mirror.rows(raw)
+        return mirror.observations(raw, rows), rows
+
     buf: dict[str, list] = {k: [] for k in ("obs", "raw_obs", "actions", "logp", "values", "rewards",
                                             "next_values", "dones")}
     ended_values = []  # per step: V(final obs) where an episode was truncated, 0 where it terminated
+    raw = obs
+    obs, reflected = seen(raw)
     for _ in range(steps):
         actions, logp, values, normed = ppo.act(obs)
-        next_obs, reward, terminated, truncated, info = env.step(actions.numpy())
+        env_actions = actions.numpy() if reflected is None else mirror.actions(actions.numpy(), reflected)
+        raw, reward, terminated, truncated, info = env.step(env_actions)
+        next_obs, next_reflected = seen(raw)
         terminated, truncated = np.asarray(terminated, bool), np.asarray(truncated, bool)
         done = terminated | truncated
         # Bootstrap from where each episode actually ended; nothing after a fall.
         ended = torch.zeros(len(done))
         if truncated.any():
-            ended = ppo.value(final_observations(next_obs, info, done))
+            ended = ppo.value(seen(final_observations(raw, info, done))[0])
         ended[torch.as_tensor(terminated)] = 0.0
         if on_step is not None:
             on_step(info, np.asarray(reward), terminated, truncated)
@@ -258,10 +273,10 @@ def collect_rollout(env, ppo: PPO, obs: np.ndarray, steps: int, on_step: StepHoo
         buf["rewards"].append(torch.as_tensor(np.asarray(reward), dtype=torch.float32))
         buf["dones"].append(torch.as_tensor(done))
         ended_values.append(ended)
-        obs = next_obs
+        obs, reflected = next_obs, next_reflected
     # Where an episode goes on, V(s') is the value the next step computed anyway.
     following = torch.stack([*buf["values"][1:], ppo.value(obs)])
     dones = torch.stack(buf["dones"])
     buf["next_values"] = list(torch.where(dones, torch.stack(ended_values), following))
     rollout = RolloutBuffer(raw_obs=np.stack(buf.pop("raw_obs")), **{k: torch.stack(v) for k, v in buf.items()})
-    return rollout, obs
+    return rollout, raw

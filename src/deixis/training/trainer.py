@@ -41,7 +41,7 @@ from deixis.fileio import write_text_atomic
 from deixis.motion.clip import MotionClip
 from deixis.rl.amp import AMP
 from deixis.rl.checkpoint import load_checkpoint, save_checkpoint
-from deixis.rl.policy import Policy, export_policy
+from deixis.rl.policy import HandMirror, Policy, export_policy
 from deixis.rl.ppo import PPO, collect_rollout
 
 CHECKPOINT_FILE = "checkpoint.pt"
@@ -164,6 +164,7 @@ class Trainer:
         obs_size = self.env.single_observation_space.shape[0]
         act_size = self.env.single_action_space.shape[0]
         self.ppo = PPO(obs_size, act_size, experiment.ppo)
+        self._mirror = HandMirror(self.env.layout, t.mirror_hand) if t.mirror_hand else None
         self.amp = self.reference = None
         if experiment.uses_amp:
             self.reference = AMPReferenceSampler(self.clips, self.env.control_dt, experiment.sim.amp.amp_frames)
@@ -202,11 +203,12 @@ class Trainer:
 
     def export_policy(self, path: str | Path) -> None:
         c = self.exp.ppo
+        mirrored = {"mirror": self.exp.train.mirror_hand} if self.exp.train.mirror_hand else {}
         export_policy(path, self.ppo.actor, self.ppo.obs_normalizer, c.actor_hidden, c.activation, self.exp.name,
                       self.exp.sim.to_dict(), self.env.layout, samples=self.counters.samples,
                       iterations=self.counters.iteration, seed=self.exp.train.seed,
                       wall_seconds=round(self.counters.wall_seconds, 1), train_targets=self._train_targets(),
-                      training=self.record)
+                      training=self.record, **mirrored)
 
     def _train_targets(self) -> list[list[float]]:
         """The reference clips' targets: evaluation refuses to call them held out."""
@@ -238,7 +240,8 @@ class Trainer:
         start = time.perf_counter()
         obs, _ = self.env.reset(seed=iteration_seed(t.seed, c.iteration))
         recorder = StepRecorder()
-        rollout, _ = collect_rollout(self.env, self.ppo, obs, t.steps_per_iteration, on_step=recorder)
+        rollout, _ = collect_rollout(self.env, self.ppo, obs, t.steps_per_iteration, on_step=recorder,
+                                     mirror=self._mirror)
         log = recorder.means()
         # The update runs while MuJoCo's threads idle, so it may use every core; the rollout keeps torch to
         # one thread beside MuJoCo's (more threads there fight over the cores and slow both).
@@ -328,6 +331,8 @@ class Trainer:
             return {}
         meta = {"experiment": self.exp.name, "sim_config": self.exp.sim.to_dict(),
                 "obs_layout": {k: [v.start, v.stop] for k, v in self.env.layout.items()}}
+        if self.exp.train.mirror_hand:
+            meta["mirror"] = self.exp.train.mirror_hand  # checked as it trains and as its file runs
         policy = Policy(self.ppo.actor, self.ppo.obs_normalizer, meta)
         try:
             return self._check(policy)
