@@ -42,7 +42,7 @@ class HandMirror:
         if hand not in HANDS:
             raise DeixisError(f"the mirrored hand must be one of {', '.join(HANDS)} (or none), got {hand!r}")
         if "hand" not in layout:
-            raise DeixisError("this observation does not hold the pointing hand, so there is no hand to mirror")
+            raise DeixisError("it does not observe its pointing hand, so there is no hand to mirror")
         self.hand = hand
         self._column = layout["hand"].start + HANDS.index(hand)
         self._obs_perm, self._obs_sign = mirror_map(layout)
@@ -101,13 +101,13 @@ class Policy:
         """A copy of this policy that runs ``hand``'s episodes as the mirror image of the other hand's: its
         observation is reflected (``sim.observations.mirror_map``), the actor acts for the other hand, and the
         action is reflected back (``Humanoid.mirror_joints``). ``None`` runs both hands as trained."""
-        if hand is not None and "hand" not in self.obs_layout:
-            raise DeixisError(f"policy {self.name!r} does not observe its pointing hand, so it has no hand to mirror")
+        meta = {k: v for k, v in self.meta.items() if k != "mirror"}
         if hand is not None:
-            HandMirror(self.obs_layout, hand)  # a bad hand is refused here
-        meta = {**self.meta, "mirror": hand}
-        if hand is None:
-            meta.pop("mirror")
+            try:
+                HandMirror(self.obs_layout, hand)  # refuses a bad hand, or a policy blind to its hand
+            except DeixisError as err:
+                raise DeixisError(f"policy {self.name!r}: {err}") from None
+            meta["mirror"] = hand
         copy = Policy(self.actor, self.normalizer, meta)
         copy.source = self.source
         return copy
