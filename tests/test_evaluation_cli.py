@@ -111,8 +111,8 @@ def test_point_names_the_eye_fingertip_rule_of_a_policy_trained_under_it(eye_rul
 
 def bundle(folder, monkeypatch, anywhere=None):
     """Make ``folder`` the bundled policies' folder, with copies of dm4 and dm32 (policy and summary) and, given
-    a policy file ``anywhere``, that as anywhere.pt with dm4's summary: worse than dm32's, so that only its
-    name can make it the default."""
+    a policy file ``anywhere``, that as the default's name (DEFAULT_POLICY.pt) with dm4's summary: worse than
+    dm32's, so that only its name can make it the default."""
     from deixis.rl import policy as policy_module
 
     real = policy_module.bundled_folder()
@@ -121,12 +121,12 @@ def bundle(folder, monkeypatch, anywhere=None):
         for ext in (".pt", ".json"):
             shutil.copy(real / f"{name}{ext}", folder / f"{name}{ext}")
     if anywhere is not None:
-        shutil.copy(anywhere, folder / "anywhere.pt")
-        shutil.copy(real / "dm4.json", folder / "anywhere.json")
+        shutil.copy(anywhere, folder / f"{policy_module.DEFAULT_POLICY}.pt")
+        shutil.copy(real / "dm4.json", folder / f"{policy_module.DEFAULT_POLICY}.json")
     monkeypatch.setattr(policy_module, "bundled_folder", lambda: folder)
 
 
-def test_the_default_policy_is_anywhere_when_bundled_else_the_best_heldout_summary(tmp_path, monkeypatch):
+def test_the_default_policy_is_anywhere_sphere_when_bundled_else_the_best_heldout_summary(tmp_path, monkeypatch):
     from deixis.rl.policy import DEFAULT_POLICY, bundled_folder, bundled_policies, default_policy_name
 
     real = bundled_folder()
@@ -135,7 +135,7 @@ def test_the_default_policy_is_anywhere_when_bundled_else_the_best_heldout_summa
     bundle(tmp_path / "without", monkeypatch)
     assert default_policy_name() == "dm32"
     bundle(tmp_path / "with", monkeypatch, anywhere=real / "dm4.pt")
-    assert DEFAULT_POLICY == "anywhere" and default_policy_name() == "anywhere"
+    assert DEFAULT_POLICY == "anywhere-sphere" and default_policy_name() == "anywhere-sphere"
 
 
 def test_every_policy_help_names_the_default():

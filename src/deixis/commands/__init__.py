@@ -17,7 +17,7 @@ def seed(text: str) -> int:
 
 #: The help of every command's policy argument (``deixis.rl.policy.default_policy_name`` picks the default;
 #: the name is spelled out here so that ``--help`` does not load torch).
-POLICY_HELP = ("policy file or bundled name (default: anywhere, when bundled; else the bundled policy with "
+POLICY_HELP = ("policy file or bundled name (default: anywhere-sphere, when bundled; else the bundled policy with "
                "the best held-out r_max)")
 
 

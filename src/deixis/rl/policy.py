@@ -23,9 +23,10 @@ from deixis.rl.normalizer import RunningNormalizer
 
 POLICY_FORMAT = "deixis-policy"
 POLICY_VERSION = 1
-#: The default policy, when it is bundled: it points at targets anywhere around the character (behind it too),
-#: where the other bundled policies point only in front. Without it the best held-out r_max picks the default.
-DEFAULT_POLICY = "anywhere"
+#: The default policy, when it is bundled: it points at targets all around the character, behind it, above its
+#: head and at the floor (design D58), where the other bundled policies point only in front or at the recordings'
+#: heights. Without it the best held-out r_max picks the default.
+DEFAULT_POLICY = "anywhere-sphere"
 #: Torch threads of a policy's forward pass (a matrix product's rounding may depend on how it is split).
 ACT_THREADS = 1
 
