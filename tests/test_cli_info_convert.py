@@ -149,7 +149,8 @@ def test_info_of_a_bundled_policy_gives_its_recipes_spread_over_seeds(capsys):
 def test_info_of_a_warm_started_policy_says_what_it_started_from_and_how_its_targets_were_drawn(capsys):
     rc, out, _ = run_cli(capsys, "info", "anywhere-sphere")
     assert rc == 0
-    assert "experiment anywhere-sphere (trained as anywhere-sphere-calm-more" in out
-    assert ("started    from policy runs/anywhere-sphere-calm/policy_best.pt (819,200 samples, sha256 "
-            "f212b00b1d33c395)") in out
+    assert "experiment anywhere-sphere (trained as anywhere-sphere-mirror-calm" in out
+    assert ("started    from policy runs/anywhere-sphere-calm-more/policy_best.pt (204,800 samples, sha256 "
+            "df63feddf3e89273)") in out
+    assert "mirrored hand: left" in out
     assert "elevation -75..75 deg from the eye" in out
