@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from deixis.errors import DeixisError
-from deixis.evaluation.groups import (group_names, group_of, group_targets, grouping_for, precision_by_group,
-                                      trunk_tilt_deg)
+from deixis.evaluation.groups import (group_names, group_of, group_targets, grouping_for, groups_markdown,
+                                      precision_by_group, trunk_tilt_deg)
 
 
 @pytest.mark.parametrize("grouping", ["quadrant", "band"])
@@ -53,6 +53,25 @@ def test_precision_by_group_summarises_every_region():
     assert set(data["groups"]) == set(group_names("band")) and "GENERATED" in data["targets"]
     for g in data["groups"].values():
         assert g["angle_deg"]["n"] == 2 and 0.0 <= g["within_5deg"] <= 1.0 and g["trunk_tilt_deg"]["median"] >= 0
+
+
+def test_each_region_is_also_read_per_pointing_hand():
+    from deixis.evaluation.single import default_hand
+    from deixis.rl.policy import load_policy
+
+    result = precision_by_group(load_policy("dm4"), "band", per_group=2, duration=1.0)  # bands cross the midline
+    hands = {}
+    for name, target in group_targets("band", 2):
+        hands.setdefault(name, []).append(default_hand(target))
+    both = 0
+    for name, g in result.groups.items():
+        by_hand = g["angle_deg_by_hand"]
+        assert {h: v["n"] for h, v in by_hand.items()} == {h: hands[name].count(h) for h in set(hands[name])}
+        if len(by_hand) == 2:  # one target each: the region's median is the mean of the two hands'
+            both += 1
+            assert g["angle_deg"]["median"] == pytest.approx((by_hand["left"]["median"] + by_hand["right"]["median"]) / 2)
+    assert both >= 1
+    assert "Per pointing hand" in groups_markdown([result])
 
 
 @pytest.mark.slow  # 5 s: 30 rollouts per region through the CLI

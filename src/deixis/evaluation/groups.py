@@ -2,7 +2,8 @@
 no recording, so a region's median and p90 can rest on many targets rather than on its three held-out
 movements. Regions are Table I's quadrants (``quadrant``, as the 360 splits are reported) or the sphere
 distribution's elevation bands per side (``band``: e.g. ``front above_50``). Per region: the pointing angle at
-the policy's best moment under its own rule, the share within 5 degrees, falls, and the posture at the apex
+the policy's best moment under its own rule (also per pointing hand: a region across the midline is pointed at
+by both, and a one-handed miss shows there), the share within 5 degrees, falls, and the posture at the apex
 (the pelvis -> neck line's angle from vertical), beside the same posture of the recorded or generated
 references of that region when they are given.
 
@@ -17,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from deixis.body import humanoid
+from deixis.body import HANDS, humanoid
 from deixis.errors import DeixisError
 from deixis.evaluation.protocol import (EvalEpisode, Policy, apex_index, best_moment_angles, control_steps,
                                         policy_rule, robust_stats, rollout_from_rest)
@@ -116,15 +117,18 @@ def precision_by_group(policy: Policy, grouping: str, per_group: int = DEFAULT_P
         live = int(np.isfinite(roll.rewards[i]).sum())
         angles = best_moment_angles(roll, i, live, rule)
         apex = apex_index(roll.body_pos[i, :live, h.body(f"{hands[i]}_wrist")])
-        rows[name].append({"angle_deg": angles["angle_deg"], "fell": float(roll.fell[i]),
+        rows[name].append({"angle_deg": angles["angle_deg"], "fell": float(roll.fell[i]), "hand": hands[i],
                            "trunk_tilt_deg": trunk_tilt_deg(roll.body_pos[i, apex])})
     result = GroupResult(policy.name, grouping, per_group, seed, rule)
     for name, group in rows.items():
         angles = [r["angle_deg"] for r in group]
+        # a region that straddles the midline is pointed at by both hands; a symmetric body should read alike
+        by_hand = {hand: [r["angle_deg"] for r in group if r["hand"] == hand] for hand in HANDS}
         result.groups[name] = {"angle_deg": robust_stats(angles),
                                "within_5deg": float(np.mean(np.array(angles) <= WITHIN_DEG)),
                                "fall_rate": float(np.mean([r["fell"] for r in group])),
-                               "trunk_tilt_deg": robust_stats([r["trunk_tilt_deg"] for r in group])}
+                               "trunk_tilt_deg": robust_stats([r["trunk_tilt_deg"] for r in group]),
+                               "angle_deg_by_hand": {hand: robust_stats(a) for hand, a in by_hand.items() if a}}
     if references:
         tilts: dict[str, list[float]] = {}
         for ep in references:
@@ -156,4 +160,15 @@ def groups_markdown(results: list[GroupResult], synthetic: bool = True) -> str:
         ref = first.reference_tilt.get(name)
         lines.append(f"| {name} | " + " | ".join(cells) + f" | {'-' if ref is None else format(ref['median'], '.1f')}"
                      + (f" (n={ref['n']})" if ref else "") + " |")
+    lines += ["", "Per pointing hand (the hand on the target's side; a policy with a mirrored hand runs it as the "
+                  "other's mirror image): median / p90 (°), n", "",
+              "| region | " + " | ".join(f"{r.policy}: {' · '.join(HANDS)}" for r in results) + " |",
+              "|" + "---|" * (len(results) + 1)]
+    for name in group_names(first.grouping):
+        cells = []
+        for r in results:
+            by_hand = r.groups[name].get("angle_deg_by_hand", {})
+            cells.append(" · ".join(f"{by_hand[h]['median']:.1f} / {by_hand[h]['p90']:.1f}, {by_hand[h]['n']}"
+                                    if h in by_hand else "-" for h in HANDS))
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
