@@ -99,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
                               "see [referential.md](referential.md), figure referential.png.\n")
             result.paths.update(paths)
         if args.group_targets is not None:
-            result.paths.update(_write_groups(policies, result.episodes, args.selection, args.group_targets, stage,
+            result.paths.update(_write_groups(policies, ds, args.selection, args.group_targets, stage,
                                               ds.synthetic, args.ray, args.group_seed or 0))
     result.paths = {kind: out / Path(path).relative_to(stage) for kind, path in result.paths.items()}
     print(result.paths["markdown"].read_text())
@@ -114,14 +114,19 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_groups(policies, episodes, selection: str, per_group: int, out, synthetic: bool,
+def _write_groups(policies, ds, selection: str, per_group: int, out, synthetic: bool,
                   ray_address: str | None = None, seed: int = 0) -> dict:
     """Per-region precision on generated targets (``deixis.evaluation.groups``): groups.json and groups.md, a
-    policy's rows named as in the other tables (two files of one experiment by their file names)."""
+    policy's rows named as in the other tables (two files of one experiment by their file names). The
+    references' apex posture per region is read over every movement of dataset ``ds``: it describes how the
+    references hold the trunk there, not a held-out score, and a split's 3 movements per region are too few."""
     import json
     from dataclasses import replace
 
     from deixis.evaluation.groups import grouping_for, groups_markdown, precision_by_group
+    from deixis.evaluation.protocol import episodes_from_clips
+
+    episodes = episodes_from_clips([ds.movement_clip(ref, phase="full") for ref in ds.movements()])
     from deixis.evaluation.runner import row_names
     from deixis.fileio import write_text_atomic
     from deixis.parallel import each
@@ -132,7 +137,8 @@ def _write_groups(policies, episodes, selection: str, per_group: int, out, synth
     results = each(lambda p: precision_by_group(p, grouping, per_group, seed=seed, references=episodes), policies,
                    ray_address, "precision per region of", names)
     results = [replace(r, policy=name) for r, name in zip(results, names)]
-    data = {"format": "deixis-groups", "format_version": 1, "split_of_references": selection,
+    data = {"format": "deixis-groups", "format_version": 2, "split": selection,
+            "references": f"every movement of the dataset ({len(episodes)})",
             "results": {r.policy: r.to_dict() for r in results}}
     paths = {"groups": out / "groups.json", "groups_md": out / "groups.md"}
     write_text_atomic(paths["groups"], json.dumps(data, indent=1) + "\n")
