@@ -12,7 +12,7 @@ vector env reports in ``info["final_obs"]`` while it already returns the reset o
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import Callable, ClassVar
+from typing import TYPE_CHECKING, Callable, ClassVar
 
 import numpy as np
 import torch
@@ -20,6 +20,9 @@ import torch
 from deixis.ranges import Range, at_least, discount, non_negative, positive
 from deixis.rl.networks import Actor, Critic
 from deixis.rl.normalizer import RunningNormalizer
+
+if TYPE_CHECKING:  # the annotation only; at run time the trainer hands the mirror in
+    from deixis.rl.policy import HandMirror
 
 
 @dataclass
@@ -230,7 +233,7 @@ StepHook = Callable[[dict, np.ndarray, np.ndarray, np.ndarray], None]
 
 
 def collect_rollout(env, ppo: PPO, obs: np.ndarray, steps: int, on_step: StepHook | None = None,
-                    mirror=None):
+                    mirror: HandMirror | None = None):
     """Run ``steps`` steps of every env with the current policy. Returns (rollout, the next observation).
 
     ``on_step(info, reward, terminated, truncated)`` sees every step's info (reward terms, AMP features).
