@@ -125,11 +125,11 @@ def _write_groups(policies, ds, selection: str, per_group: int, out, synthetic: 
 
     from deixis.evaluation.groups import grouping_for, groups_markdown, precision_by_group
     from deixis.evaluation.protocol import episodes_from_clips
-
-    episodes = episodes_from_clips([ds.movement_clip(ref, phase="full") for ref in ds.movements()])
     from deixis.evaluation.runner import row_names
     from deixis.fileio import write_text_atomic
     from deixis.parallel import each
+
+    episodes = episodes_from_clips([ds.movement_clip(ref, phase="full") for ref in ds.movements()])
 
     grouping = grouping_for(selection)
     names = row_names(policies)

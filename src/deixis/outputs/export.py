@@ -104,21 +104,17 @@ def _mirrored_module(policy, actor):
     import torch
     from torch import nn
 
-    from deixis.body import HANDS, humanoid
-    from deixis.sim.observations import mirror_map
-
-    obs_perm, obs_sign = mirror_map(policy.obs_layout)
-    act_perm, act_sign = humanoid().joint_mirror_map
-    hand_column = policy.obs_layout["hand"].start + HANDS.index(policy.mirrored_hand)
+    mirror = policy.mirror
+    hand_column = mirror.column
 
     class MirroredActor(nn.Module):
         def __init__(self) -> None:
             super().__init__()
             self.actor = actor
-            self.register_buffer("obs_perm", torch.as_tensor(obs_perm, dtype=torch.int64))
-            self.register_buffer("obs_sign", torch.as_tensor(obs_sign, dtype=torch.float32))
-            self.register_buffer("act_perm", torch.as_tensor(act_perm, dtype=torch.int64))
-            self.register_buffer("act_sign", torch.as_tensor(act_sign, dtype=torch.float32))
+            self.register_buffer("obs_perm", torch.as_tensor(mirror.obs_perm, dtype=torch.int64))
+            self.register_buffer("obs_sign", torch.as_tensor(mirror.obs_sign, dtype=torch.float32))
+            self.register_buffer("act_perm", torch.as_tensor(mirror.act_perm, dtype=torch.int64))
+            self.register_buffer("act_sign", torch.as_tensor(mirror.act_sign, dtype=torch.float32))
 
         def forward(self, obs: torch.Tensor) -> torch.Tensor:
             mirrored = obs[:, hand_column:hand_column + 1] > 0.5

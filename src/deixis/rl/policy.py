@@ -45,24 +45,24 @@ class HandMirror:
         if "hand" not in layout:
             raise DeixisError("it does not observe its pointing hand, so there is no hand to mirror")
         self.hand = hand
-        self._column = layout["hand"].start + HANDS.index(hand)
-        self._obs_perm, self._obs_sign = mirror_map(layout)
-        self._act_perm, self._act_sign = humanoid().joint_mirror_map
+        self.column = layout["hand"].start + HANDS.index(hand)  # the hand's one-hot column: 1 in its rows
+        self.obs_perm, self.obs_sign = mirror_map(layout)
+        self.act_perm, self.act_sign = humanoid().joint_mirror_map
 
     def rows(self, obs: np.ndarray) -> np.ndarray:
         """Which rows of raw observations (N, D) are the mirrored hand's."""
-        return np.asarray(obs)[:, self._column] > 0.5
+        return np.asarray(obs)[:, self.column] > 0.5
 
     def observations(self, obs: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """A copy of ``obs`` with ``rows`` reflected."""
         out = np.array(obs, dtype=np.float64, copy=True)
-        out[rows] = out[rows][:, self._obs_perm] * self._obs_sign
+        out[rows] = out[rows][:, self.obs_perm] * self.obs_sign
         return out
 
     def actions(self, actions: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """A copy of ``actions`` (N, 28) with ``rows`` reflected."""
         out = np.array(actions, copy=True)
-        out[rows] = out[rows][:, self._act_perm] * self._act_sign
+        out[rows] = out[rows][:, self.act_perm] * self.act_sign
         return out
 
 
@@ -103,14 +103,15 @@ class Policy:
         observation is reflected (``sim.observations.mirror_map``), the actor acts for the other hand, and the
         action is reflected back (``Humanoid.mirror_joints``). ``None`` runs both hands as trained."""
         meta = {k: v for k, v in self.meta.items() if k != "mirror"}
+        mirror = None
         if hand is not None:
             try:
-                HandMirror(self.obs_layout, hand)  # refuses a bad hand, or a policy blind to its hand
+                mirror = HandMirror(self.obs_layout, hand)  # refuses a bad hand, or a policy blind to its hand
             except DeixisError as err:
                 raise DeixisError(f"policy {self.name!r}: {err}") from None
             meta["mirror"] = hand
         copy = Policy(self.actor, self.normalizer, meta)
-        copy.source = self.source
+        copy.source, copy._mirror = self.source, mirror
         return copy
 
     @property
