@@ -470,6 +470,25 @@ def seed_stats(values) -> dict:
     return out
 
 
+def seed_difference(new, old) -> dict:
+    """How far recipe ``new``'s mean over its seeds lies from recipe ``old``'s (new - old), with Welch's 95%
+    interval (unequal variances, Welch-Satterthwaite degrees of freedom): ``{"difference", "ci95", "df", "n"}``.
+    Why Welch: two recipes' seeds need not spread alike, and the pooled interval would be too narrow then."""
+    from scipy import stats
+
+    a, b = np.asarray(new, float), np.asarray(old, float)
+    if len(a) < 2 or len(b) < 2:
+        raise DeixisError(f"a comparison of recipes needs at least 2 seeds of each, got {len(a)} and {len(b)}")
+    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    difference = float(a.mean() - b.mean())
+    if va + vb == 0.0:  # every seed alike on both sides: the difference is exact
+        return {"difference": difference, "ci95": [difference, difference], "df": None, "n": [len(a), len(b)]}
+    df = (va + vb) ** 2 / (va**2 / (len(a) - 1) + vb**2 / (len(b) - 1))
+    half = float(stats.t.ppf(0.975, df) * np.sqrt(va + vb))
+    return {"difference": difference, "ci95": [difference - half, difference + half], "df": float(df),
+            "n": [len(a), len(b)]}
+
+
 def spans_space(episodes: list[EvalEpisode]) -> bool:
     """Whether some episode's target is outside the front quadrants (then evaluation reports per quadrant)."""
     return any(not quadrant(ep.target).startswith("front") for ep in episodes)
