@@ -203,12 +203,15 @@ class Trainer:
 
     def export_policy(self, path: str | Path) -> None:
         c = self.exp.ppo
-        mirrored = {"mirror": self.exp.train.mirror_hand} if self.exp.train.mirror_hand else {}
         export_policy(path, self.ppo.actor, self.ppo.obs_normalizer, c.actor_hidden, c.activation, self.exp.name,
                       self.exp.sim.to_dict(), self.env.layout, samples=self.counters.samples,
                       iterations=self.counters.iteration, seed=self.exp.train.seed,
                       wall_seconds=round(self.counters.wall_seconds, 1), train_targets=self._train_targets(),
-                      training=self.record, **mirrored)
+                      training=self.record, **self._mirror_meta())
+
+    def _mirror_meta(self) -> dict[str, str]:
+        """The policy's mirrored hand, for its file and its checks alike: it is checked as its file runs."""
+        return {"mirror": self.exp.train.mirror_hand} if self.exp.train.mirror_hand else {}
 
     def _train_targets(self) -> list[list[float]]:
         """The reference clips' targets: evaluation refuses to call them held out."""
@@ -330,9 +333,7 @@ class Trainer:
         if self._check is None:
             return {}
         meta = {"experiment": self.exp.name, "sim_config": self.exp.sim.to_dict(),
-                "obs_layout": {k: [v.start, v.stop] for k, v in self.env.layout.items()}}
-        if self.exp.train.mirror_hand:
-            meta["mirror"] = self.exp.train.mirror_hand  # checked as it trains and as its file runs
+                "obs_layout": {k: [v.start, v.stop] for k, v in self.env.layout.items()}, **self._mirror_meta()}
         policy = Policy(self.ppo.actor, self.ppo.obs_normalizer, meta)
         try:
             return self._check(policy)
