@@ -6,6 +6,7 @@ each recipe to the package's ``policies/seed_spread.json``, which ``deixis info`
 both files.
 
     .venv/bin/python benchmarks/seed_spread.py dm4=EVAL_SEED0,EVAL_SEED1,EVAL_SEED2 [dm16=...] [--out FILE]
+        [--how NAME="how the seeds were made"]
 """
 
 from __future__ import annotations
@@ -31,7 +32,11 @@ def main() -> None:
     parser.add_argument("recipes", nargs="+", metavar="NAME=DIR,DIR,...")
     parser.add_argument("--out", default=str(ROOT / "benchmarks/results/seed_spread.json"))
     parser.add_argument("--bundled", default=str(BUNDLED), help="the package's copy that deixis info reads")
+    parser.add_argument("--how", action="append", default=[], metavar="NAME=TEXT",
+                        help="how recipe NAME's seeds were made, where not the whole recipe retrained per seed "
+                             "(a warm-started stage: its seeds from the same start)")
     args = parser.parse_args()
+    how = dict(item.partition("=")[::2] for item in args.how)
     out = {}
     shown = METRICS + ANGLE_METRICS
     print("| recipe | seeds | " + " | ".join(f"{m}: mean ± sd [CI95]" for m in shown) + " |")
@@ -72,8 +77,9 @@ def main() -> None:
                          "bundled_seed": {m: record["seeds"][0][m] for m in METRICS},
                          "over_seeds": {m: {k: record["over_seeds"][m][k] for k in ("mean", "sd", "ci95", "n")}
                                         for m in METRICS},
-                         "how": "deixis train NAME --seeds 1-2 at the bundled policy's samples; deixis evaluate "
-                                f"each on the {record['seeds'][0]['split']} split; benchmarks/seed_spread.py"}
+                         "how": how.get(name, "deixis train NAME --seeds 1-2 at the bundled policy's samples")
+                                + f"; deixis evaluate each on the {record['seeds'][0]['split']} split; "
+                                  "benchmarks/seed_spread.py"}
     write_text_atomic(args.bundled, json.dumps(dict(sorted(bundled.items())), indent=1) + "\n")
 
 

@@ -142,6 +142,9 @@ def test_info_of_a_bundled_policy_gives_its_recipes_spread_over_seeds(capsys):
     assert (f"r_max     {r_max['mean']:.3f} ± {r_max['sd']:.3f} [{r_max['ci95'][0]:.3f}, {r_max['ci95'][1]:.3f}]; "
             f"this seed {spread['bundled_seed']['r_max']:.3f}") in out
     assert r_max["n"] == spread["seeds"] >= 3 and r_max["ci95"][0] < r_max["mean"] < r_max["ci95"][1]
+    # a warm-started stage's seeds say that they are the stage's, from one start
+    rc, out, _ = run_cli(capsys, "info", "context")
+    assert rc == 0 and "how: its last stage" in out and "from the same start" in out
     rc, out, _ = run_cli(capsys, "info", "amp-fr")
     assert rc == 0 and "this seed only: the recipe's spread over seeds is not measured yet" in out
 

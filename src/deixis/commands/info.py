@@ -90,6 +90,8 @@ def spread_lines(name: str | None) -> list[str]:
         s, own = spread["over_seeds"][metric], spread["bundled_seed"][metric]
         ci = "" if s["ci95"] is None else f" [{s['ci95'][0]:.3f}, {s['ci95'][1]:.3f}]"
         lines.append(f"             {metric:<9} {s['mean']:.3f} ± {s['sd']:.3f}{ci}; this seed {own:.3f}")
+    if spread.get("how"):
+        lines.append(f"             how: {spread['how']}")
     return lines
 
 
