@@ -47,7 +47,9 @@ from deixis.observer import (ANGULAR_SD_DEG, DEFAULT_VIEWPOINT, OBSERVERS, VERTI
                              reading_ray, viewpoint)
 from deixis.parallel import each
 
-DEFAULT_TARGETS = 200
+#: Targets per policy: 400 keeps every Wilson 95 % interval at most 0.098 wide (at 200, up to 0.14), the
+#: width the issue "Legible to every observer" asks of a published accuracy (docs/design.md D67).
+DEFAULT_TARGETS = 400
 REGION_SEED = 0
 SCENE_SEED = 0
 BOOTSTRAP = 2000
