@@ -7,7 +7,6 @@ ppo:
   desired_kl: 0.05
   critic_learning_rate: 3.0e-4
 train:
-  init_normalizer: freeze
   init_policy: runs/anywhere-sphere-track-scratch/policy_best.pt  # deixis train configs/ablations/anywhere-sphere-track-scratch.yaml --out runs/anywhere-sphere-track-scratch
   total_samples: 1_000_000
   critic_warmup_iterations: 30
