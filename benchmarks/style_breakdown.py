@@ -27,14 +27,11 @@ def shoulder_yaw_deg(body_pos: np.ndarray, h) -> float:
 
 def breakdown(policy, episodes, hold_steps: int) -> list[dict]:
     from deixis.body import KEY_BODIES, humanoid
-    from deixis.evaluation.protocol import (CONTROL_HZ, DEFAULT_HORIZON, aligned_style_distance, movement_onset,
-                                             policy_rule, rollout_from_rest)
+    from deixis.evaluation.protocol import aligned_style_distance, movement_onset, rollout_episodes
     from deixis.synth.targets import rest_eye
 
-    dt = 1.0 / CONTROL_HZ
-    steps = np.array([ep.steps(DEFAULT_HORIZON, dt, policy_rule(policy)) for ep in episodes])
-    roll = rollout_from_rest(policy, np.stack([ep.target for ep in episodes]), [ep.hand for ep in episodes],
-                             np.array([ep.duration for ep in episodes]), steps, 1)
+    roll, _ = rollout_episodes(policy, episodes)
+    dt = roll.dt
     h = humanoid()
     key = [h.body(name) for name in KEY_BODIES]
     eye = rest_eye()

@@ -386,15 +386,23 @@ def rollout_from_rest(policy: Policy, targets: np.ndarray, hands: list[str], dur
     return Rollout(rewards, angles, qpos, body_pos, fell, env.control_dt, rule_angles)
 
 
-def run_policy(policy: Policy, episodes: list[EvalEpisode], horizon: str = DEFAULT_HORIZON,
-               nthread: int = 1) -> PolicyResult:
-    """Run ``policy`` on all episodes at once (one env each) and measure its reward curves."""
+def rollout_episodes(policy: Policy, episodes: list[EvalEpisode], horizon: str = DEFAULT_HORIZON,
+                     nthread: int = 1) -> tuple[Rollout, np.ndarray]:
+    """Run ``policy`` from rest on all episodes at once (one env each), each for its horizon's steps under the
+    policy's rule: the rollout and those steps."""
     if horizon not in HORIZONS:
         raise DeixisError(f"horizon must be one of {HORIZONS}, got {horizon!r}")
     dt = 1.0 / CONTROL_HZ
     steps = np.array([ep.steps(horizon, dt, policy_rule(policy)) for ep in episodes])
     roll = rollout_from_rest(policy, np.stack([ep.target for ep in episodes]), [ep.hand for ep in episodes],
                              np.array([ep.duration for ep in episodes]), steps, nthread)
+    return roll, steps
+
+
+def run_policy(policy: Policy, episodes: list[EvalEpisode], horizon: str = DEFAULT_HORIZON,
+               nthread: int = 1) -> PolicyResult:
+    """Run ``policy`` on all episodes at once (one env each) and measure its reward curves."""
+    roll, steps = rollout_episodes(policy, episodes, horizon, nthread)
     h = humanoid()
     key = [h.body(name) for name in KEY_BODIES]
     curves, per_episode = [], []
