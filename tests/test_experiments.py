@@ -56,7 +56,7 @@ def test_the_snapshots_old_reward_keys_mean_what_they_meant():
                    "target_elevation_deg": [], "rise_s": [0.5, 1.5], "w_tempo": 0.0, "tempo_sd_deg": 10.0,
                    "observe_tempo": False, "tempo_scale": 1.0, "w_hold": 0.0, "hold_sd_deg": 5.0,
                    "hold_speed_sd": 0.05, "hold_stillness": "wrist",
-                   "hold_ray_rate_sd_deg": 3.0}  # fields the snapshot predates, at their defaults
+                   "hold_ray_rate_sd_deg": 3.0, "condition_on_target": False}  # fields the snapshot predates, at their defaults
     assert {k: v for k, v in amp.items() if k not in ("w_style", "w_tracking")} == {
         **{k: v for k, v in old_amp.items() if k not in ("w_imitation", "w_tracking")}, **added_since}  # only moved
 

@@ -315,7 +315,10 @@ class AMPSamplesConfig(_Section):
 
     amp_frames: int = 2  # consecutive control-rate frames per discriminator sample
     amp_episode_seconds: float | None = None  # amp mode's episode length: None = the clip's duration
+    # Each frame also carries the direction to the target (the policy's, a reference clip's own): design D68
+    condition_on_target: bool = False
 
+    FLAGS: ClassVar[tuple[str, ...]] = ("condition_on_target",)
     RANGES: ClassVar[dict[str, Range]] = {"amp_frames": at_least(1), "amp_episode_seconds": positive(optional=True)}
 
 

@@ -26,7 +26,7 @@ from deixis.motion.clip import MotionClip
 from deixis.motion.profiles import minimum_jerk
 from deixis.pointing import pointing_angle, rest_eye
 from deixis.sim import rewards as rw
-from deixis.sim.amp import AMP_FEATURE_DIM, KEY_BODY_INDICES, amp_features
+from deixis.sim.amp import KEY_BODY_INDICES, amp_feature_dim, amp_features, target_features
 from deixis.sim.config import SimConfig
 from deixis.sim.reward_terms import reward_terms, total, weighted_terms
 from deixis.sim.goals import sample_elevation_targets, sample_space_targets, side_hands
@@ -167,7 +167,7 @@ class PointingVecEnv(VectorEnv):
         self.context_separation = np.full(n, np.nan)  # degrees; NaN for clutter scenes or given objects
         self.physics_failures = 0  # blow-ups since construction
         self._episode_return = np.zeros(n)
-        self._amp_history = np.zeros((n, cfg.amp.amp_frames, AMP_FEATURE_DIM))
+        self._amp_history = np.zeros((n, cfg.amp.amp_frames, amp_feature_dim(cfg.amp.condition_on_target)))
         self._obs = np.zeros((n, dim), dtype=np.float32)
 
     # ----- gymnasium API --------------------------------------------------------------------------
@@ -236,7 +236,7 @@ class PointingVecEnv(VectorEnv):
 
     # ----- helpers the trainer and the evaluation use --------------------------------------------
     def amp_observation(self) -> np.ndarray:
-        """(N, amp_frames * AMP_FEATURE_DIM): the last ``amp_frames`` control frames of each env, oldest first.
+        """(N, amp_frames * amp_feature_dim): the last ``amp_frames`` control frames of each env, oldest first.
 
         In ``step``'s info this is taken before any autoreset, so it ends with the episode's final state.
         """
@@ -248,8 +248,11 @@ class PointingVecEnv(VectorEnv):
         qpos, qvel = phys.qpos[ids], phys.qvel[ids]
         root_quat = qpos[:, 3:7]
         ang_world = tf.quat_rotate(root_quat, qvel[:, 3:6])
-        return amp_features(qpos[:, :3], root_quat, qpos[:, 7:], qvel[:, :3], ang_world, qvel[:, 6:],
-                            phys.body_pos[ids][:, KEY_BODY_INDICES])
+        feats = amp_features(qpos[:, :3], root_quat, qpos[:, 7:], qvel[:, :3], ang_world, qvel[:, 6:],
+                             phys.body_pos[ids][:, KEY_BODY_INDICES])
+        if not self.config.amp.condition_on_target:
+            return feats
+        return np.concatenate([feats, target_features(qpos[:, :3], root_quat, self.target[ids])], axis=1)
 
     def set_goal(self, target: np.ndarray, hand: str | None = None, ids: np.ndarray | None = None) -> np.ndarray:
         """Change the goal of the running episodes of envs ``ids`` (all when None) in place: world ``target``

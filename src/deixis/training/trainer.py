@@ -167,7 +167,8 @@ class Trainer:
         self._mirror = HandMirror(self.env.layout, t.mirror_hand) if t.mirror_hand else None
         self.amp = self.reference = None
         if experiment.uses_amp:
-            self.reference = AMPReferenceSampler(self.clips, self.env.control_dt, experiment.sim.amp.amp_frames)
+            self.reference = AMPReferenceSampler(self.clips, self.env.control_dt, experiment.sim.amp.amp_frames,
+                                                 experiment.sim.amp.condition_on_target)
             self.amp = AMP(self.reference.dim, experiment.amp, self.reference.feature_scale)
             self.style = style_term(self.env.reward_terms)  # the reward's one term that the env cannot know
         self.counters = Counters()
