@@ -1,8 +1,8 @@
 """Where a policy's style distance from the onsets comes from: per recorded movement of a split, the distance that
 ``deixis evaluate`` reports (key bodies, each movement from its own onset), the same distance over the last
 ``--hold-steps`` control steps alone (the pose it points in, not how it got there), each key body's share of that
-pose distance, and the trunk's turn (the shoulder line's yaw) of policy and reference at the end. Prints the
-movements ordered by distance and a summary, and writes JSON.
+pose distance, and at the end the trunk's turn (the shoulder line's yaw) and the pointing elbow's bend, of policy
+and reference. Prints the movements ordered by distance and a summary, and writes JSON.
 
     .venv/bin/python benchmarks/style_breakdown.py [POLICY] [--dataset synthetic:sphere] [--split test_sphere]
 """
@@ -38,7 +38,9 @@ def breakdown(policy, episodes, hold_steps: int) -> list[dict]:
     rows = []
     for i, ep in enumerate(episodes):
         live = int(np.isfinite(roll.rewards[i]).sum())
-        ref_body = h.fk(*ep.reference.sample(np.arange(live) * dt)).body_pos
+        ref_pose = ep.reference.sample(np.arange(live) * dt)
+        ref_body = h.fk(*ref_pose).body_pos
+        elbow = h.joint_index[f"{ep.hand}_elbow"]
         sim_body = roll.body_pos[i, :live]
         wrist = h.body(f"{ep.hand}_wrist")
         distance = aligned_style_distance(sim_body[:, key], ref_body[:, key], movement_onset(sim_body[:, wrist]),
@@ -52,7 +54,9 @@ def breakdown(policy, episodes, hold_steps: int) -> list[dict]:
                      "style_distance_aligned_m": distance, "pose_distance_m": float(per_body.mean()),
                      "pose_distance_by_body_m": dict(zip(KEY_BODIES, map(float, per_body))),
                      "trunk_yaw_deg": shoulder_yaw_deg(sim_body[-1], h),
-                     "reference_trunk_yaw_deg": shoulder_yaw_deg(ref_body[-1], h), "fell": bool(roll.fell[i])})
+                     "reference_trunk_yaw_deg": shoulder_yaw_deg(ref_body[-1], h),
+                     "elbow_deg": float(np.degrees(roll.qpos[i, live - 1, 7 + elbow])),
+                     "reference_elbow_deg": float(np.degrees(ref_pose[2][-1, elbow])), "fell": bool(roll.fell[i])})
     return rows
 
 
@@ -75,13 +79,14 @@ def main() -> None:
     rows = breakdown(policy, heldout_episodes(open_dataset(args.dataset), args.split), args.hold_steps)
     rows.sort(key=lambda r: -r["style_distance_aligned_m"])
     print(f"| movement | hand | azimuth, elevation (°) | from the onsets (cm) | pose at the end (cm) | "
-          f"largest body (cm) | trunk yaw: policy / reference (°) |")
-    print("|---|---|---|---|---|---|---|")
+          f"largest body (cm) | trunk yaw: policy / reference (°) | elbow: policy / reference (°) |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         body, value = max(r["pose_distance_by_body_m"].items(), key=lambda kv: kv[1])
         print(f"| {r['movement']} | {r['hand']} | {r['azimuth_deg']:.0f}, {r['elevation_deg']:.0f} | "
               f"{100 * r['style_distance_aligned_m']:.1f} | {100 * r['pose_distance_m']:.1f} | {body} "
-              f"{100 * value:.0f} | {r['trunk_yaw_deg']:.0f} / {r['reference_trunk_yaw_deg']:.0f} |")
+              f"{100 * value:.0f} | {r['trunk_yaw_deg']:.0f} / {r['reference_trunk_yaw_deg']:.0f} | "
+              f"{r['elbow_deg']:.0f} / {r['reference_elbow_deg']:.0f} |")
     distance = np.array([r["style_distance_aligned_m"] for r in rows])
     pose = np.array([r["pose_distance_m"] for r in rows])
     under = np.array([abs(r["trunk_yaw_deg"]) < abs(r["reference_trunk_yaw_deg"]) for r in rows])
@@ -90,11 +95,16 @@ def main() -> None:
                "trunk_turned_less_than_reference": int(under.sum()),
                "trunk_yaw_gap_deg_median": float(np.median([abs(r["reference_trunk_yaw_deg"]) - abs(r["trunk_yaw_deg"])
                                                            for r in rows])),
+               "elbow_bent_more_than_reference": int(sum(r["elbow_deg"] > r["reference_elbow_deg"] for r in rows)),
+               "elbow_deg_mean": float(np.mean([r["elbow_deg"] for r in rows])),
+               "reference_elbow_deg_mean": float(np.mean([r["reference_elbow_deg"] for r in rows])),
                "style_distance_aligned_m_without_worst_4": float(np.sort(distance)[:-4].mean())}
     print(f"\n{policy.name} on {args.split} (n = {len(rows)}): {100 * summary['style_distance_aligned_m']:.1f} cm from the "
           f"onsets, {100 * summary['pose_distance_m']:.1f} cm in the pose at the end; the trunk turned less than the "
           f"reference's in {summary['trunk_turned_less_than_reference']} of {len(rows)} (median gap "
-          f"{summary['trunk_yaw_gap_deg_median']:.0f}°); without the 4 farthest movements "
+          f"{summary['trunk_yaw_gap_deg_median']:.0f}°); the elbow bent more in {summary['elbow_bent_more_than_reference']} "
+          f"({summary['elbow_deg_mean']:.0f}° against {summary['reference_elbow_deg_mean']:.0f}° on average); without the 4 "
+          f"farthest movements "
           f"{100 * summary['style_distance_aligned_m_without_worst_4']:.1f} cm")
     out = Path(args.out or ROOT / f"benchmarks/results/style_breakdown_{policy.name}_{args.split}.json")
     write_text_atomic(out, json.dumps({"policy": policy.name, "dataset": args.dataset, "split": args.split,

@@ -39,3 +39,4 @@ def test_its_distance_from_the_onsets_is_the_one_evaluate_reports():
     for row, ep in zip(rows, reported):
         assert row["style_distance_aligned_m"] == pytest.approx(ep["imitation_error_aligned_m"], rel=1e-9)
         assert 0.0 < row["pose_distance_m"] < 0.5 and set(row["pose_distance_by_body_m"]) >= {"neck"}
+        assert 0.0 <= row["elbow_deg"] <= 160.0 and 0.0 <= row["reference_elbow_deg"] <= 160.0

@@ -48,8 +48,9 @@ API (stable):
 ``PointingEnv(clips=None, config=None)`` -- the same for one env, a ``gymnasium.Env`` registered as
   ``deixis/Pointing-v0`` (no autoreset).
 
-``AMPReferenceSampler(clips, control_dt, amp_frames).sample(n, rng)`` -- discriminator samples from reference
-  clips, made by the same ``amp_features`` function that builds ``info["amp_obs"]``.
+``AMPReferenceSampler(clips, control_dt, amp_frames, condition_on_target=False).sample(n, rng)`` --
+  discriminator samples from reference clips, made by the same ``amp_features`` (and, told the target,
+  ``target_features``) functions that build ``info["amp_obs"]``.
 
 Same seed (``reset(seed=s)``) and same actions give identical trajectories at any thread count.
 """
