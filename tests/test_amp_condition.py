@@ -68,3 +68,39 @@ def test_sampler_carries_each_clips_own_target_and_refuses_a_clip_without_one(cl
     bare.targets, bare.movements = [], []
     with pytest.raises(DeixisError, match="no target"):
         AMPReferenceSampler([bare], condition_on_target=True)
+
+
+@pytest.mark.parametrize("told", [True, False])
+def test_told_the_target_a_discriminator_charges_a_pose_meant_for_another_target(clips, told):
+    # "Policy" samples are the references' own frames, each shown with the other clip's target: a right-hand
+    # point at the left-hand clip's target and vice versa. Told the target, the discriminator tells them from the
+    # references and their style reward falls; untold, the samples are the references and it cannot.
+    import torch
+
+    from deixis.rl.amp import AMP, AMPConfig
+
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    sampler = AMPReferenceSampler(clips, control_dt=1 / 30, amp_frames=2, condition_on_target=True)
+    per_frame = AMP_FEATURE_DIM + TARGET_FEATURE_DIM
+    swapped = [clip_amp_features(c, clip_target(o)) for c, o in zip(clips, clips[::-1])]
+    frames = np.concatenate([np.concatenate([f[:-4], f[4:]], axis=1) for f in swapped])  # 2 frames, 1 step apart
+    if not told:  # drop the target features: the discriminator sees poses alone, as before D68
+        keep = np.concatenate([np.arange(k * per_frame, k * per_frame + AMP_FEATURE_DIM) for k in range(2)])
+
+        class Untold:
+            def sample(self, n, rng):
+                return sampler.sample(n, rng)[:, keep]
+        reference, frames = Untold(), frames[:, keep]
+    else:
+        reference = sampler
+    amp = AMP(frames.shape[1], AMPConfig(hidden=[64, 32], learning_rate=1e-3, batch_size=256, steps_per_iteration=10,
+                                         replay_size=4096), feature_scale=np.ones(frames.shape[1]))
+    for _ in range(20):
+        stats = amp.update(frames[rng.integers(len(frames), size=512)], reference, rng)
+    style_swapped = amp.style_reward(frames.astype(np.float32)).mean()
+    style_reference = amp.style_reward(reference.sample(512, rng).astype(np.float32)).mean()
+    if told:
+        assert stats["disc_accuracy"] > 0.85 and style_swapped < style_reference - 0.15
+    else:
+        assert stats["disc_accuracy"] < 0.7 and abs(style_swapped - style_reference) < 0.15
