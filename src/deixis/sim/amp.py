@@ -75,7 +75,7 @@ def clip_amp_features(clip: MotionClip, target: np.ndarray | None = None) -> np.
 class AMPReferenceSampler:
     """Draws discriminator samples (``amp_frames`` frames ``control_dt`` apart) from reference clips.
 
-    ``sample(n, rng)`` -> (n, amp_frames * AMP_FEATURE_DIM): a clip uniformly at random, then a uniformly random
+    ``sample(n, rng)`` -> (n, ``dim``): a clip uniformly at random, then a uniformly random
     time at which the earliest frame is still inside the clip; frames are the clip's nearest ones. With
     ``condition_on_target`` each frame carries the direction to its clip's own target (``clip_target``).
     """
@@ -89,7 +89,7 @@ class AMPReferenceSampler:
         self.condition_on_target = condition_on_target
         targets: list[np.ndarray | None] = [None] * len(clips)
         if condition_on_target:
-            from deixis.sim.reference import clip_target
+            from deixis.sim.reference import clip_target  # here: sim.reference imports this module
             targets = [clip_target(c) for c in clips]
             missing = [f"{c.meta.get('take', '?')}#{c.meta.get('movement_index', '?')}"
                        for c, t in zip(clips, targets) if t is None]
