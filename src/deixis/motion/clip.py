@@ -239,3 +239,12 @@ class MotionClip:
 
     def with_meta(self, **items: Any) -> "MotionClip":
         return replace(self, meta={**self.meta, **items})
+
+
+def clip_target(clip: MotionClip) -> np.ndarray | None:
+    """The target of the clip's first movement (or its first target), world frame; None if it has none."""
+    if clip.movements and clip.movements[0].target_id is not None:
+        target = clip.target(clip.movements[0].target_id)
+        if target is not None:
+            return target.position.copy()
+    return clip.targets[0].position.copy() if clip.targets else None

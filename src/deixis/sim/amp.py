@@ -18,7 +18,7 @@ import numpy as np
 from deixis import transforms as tf
 from deixis.body import KEY_BODIES, N_JOINTS, humanoid
 from deixis.errors import DeixisError
-from deixis.motion.clip import MotionClip
+from deixis.motion.clip import MotionClip, clip_target
 from deixis.sim.config import CONTROL_HZ
 from deixis.sim.observations import tan_norm, to_frame
 
@@ -89,7 +89,6 @@ class AMPReferenceSampler:
         self.condition_on_target = condition_on_target
         targets: list[np.ndarray | None] = [None] * len(clips)
         if condition_on_target:
-            from deixis.sim.reference import clip_target  # here: sim.reference imports this module
             targets = [clip_target(c) for c in clips]
             missing = [f"{c.meta.get('take', '?')}#{c.meta.get('movement_index', '?')}"
                        for c, t in zip(clips, targets) if t is None]

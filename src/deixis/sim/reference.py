@@ -12,20 +12,11 @@ import numpy as np
 from deixis import transforms as tf
 from deixis.body import END_EFFECTORS, HANDS, humanoid
 from deixis.errors import DeixisError
-from deixis.motion.clip import MotionClip
+from deixis.motion.clip import MotionClip, clip_target
 from deixis.sim.amp import clip_amp_features
 from deixis.sim.observations import end_effector_positions, heading_rotation, joint_rotations, joint_velocity_vector
 
 END_EFFECTOR_INDICES = np.array([humanoid().body(name) for name in END_EFFECTORS])
-
-
-def clip_target(clip: MotionClip) -> np.ndarray | None:
-    """The target of the clip's first movement (or its first target), world frame; None if it has none."""
-    if clip.movements and clip.movements[0].target_id is not None:
-        target = clip.target(clip.movements[0].target_id)
-        if target is not None:
-            return target.position.copy()
-    return clip.targets[0].position.copy() if clip.targets else None
 
 
 class ReferenceBank:
