@@ -49,8 +49,8 @@ API (stable):
   ``deixis/Pointing-v0`` (no autoreset).
 
 ``AMPReferenceSampler(clips, control_dt, amp_frames, condition_on_target=False).sample(n, rng)`` --
-  discriminator samples from reference clips, made by the same ``amp_features`` (and, told the target,
-  ``target_features``) functions that build ``info["amp_obs"]``.
+  discriminator samples from reference clips, made by the same ``amp_features`` function that builds
+  ``info["amp_obs"]`` (told the target, it appends the target's direction).
 
 Same seed (``reset(seed=s)``) and same actions give identical trajectories at any thread count.
 """

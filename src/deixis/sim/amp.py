@@ -42,23 +42,30 @@ def amp_feature_scale(condition_on_target: bool = False) -> np.ndarray:
 
 def target_features(root_pos: np.ndarray, root_quat: np.ndarray, target: np.ndarray) -> np.ndarray:
     """(N, 3): the unit direction from the root to ``target`` (N, 3) or (3,), in the root's heading frame."""
-    heading = tf.heading_mat_inv(tf.quat_to_mat(root_quat))
+    return _heading_direction(tf.heading_mat_inv(tf.quat_to_mat(root_quat)), root_pos, target)
+
+
+def _heading_direction(heading: np.ndarray, root_pos: np.ndarray, target: np.ndarray) -> np.ndarray:
     offset = np.broadcast_to(np.asarray(target, float), root_pos.shape) - root_pos
     direction = offset / np.maximum(np.linalg.norm(offset, axis=-1, keepdims=True), 1e-9)
     return to_frame(heading, direction[:, None])[:, 0]
 
 
 def amp_features(root_pos: np.ndarray, root_quat: np.ndarray, joints: np.ndarray, root_linvel: np.ndarray,
-                 root_angvel: np.ndarray, joint_vel: np.ndarray, key_pos: np.ndarray) -> np.ndarray:
-    """(N, AMP_FEATURE_DIM) from (N, ...) world-frame quantities; key_pos is (N, len(KEY_BODIES), 3)."""
+                 root_angvel: np.ndarray, joint_vel: np.ndarray, key_pos: np.ndarray,
+                 target: np.ndarray | None = None) -> np.ndarray:
+    """(N, AMP_FEATURE_DIM) from (N, ...) world-frame quantities; key_pos is (N, len(KEY_BODIES), 3). With a world
+    ``target`` ((N, 3) or (3,)), (N, AMP_FEATURE_DIM + TARGET_FEATURE_DIM): the direction to it appended."""
     root_rot = tf.quat_to_mat(root_quat)
     heading = tf.heading_mat_inv(root_rot)
     n = root_pos.shape[0]
     key_rel = to_frame(heading, key_pos - root_pos[:, None])
     lin, ang = to_frame(heading, np.stack([root_linvel, root_angvel], axis=1)).transpose(1, 0, 2)
     root_rot = heading @ root_rot
-    return np.concatenate([root_pos[:, 2:3], tan_norm(root_rot), joints, key_rel.reshape(n, -1), lin, ang,
-                           joint_vel], axis=1)
+    parts = [root_pos[:, 2:3], tan_norm(root_rot), joints, key_rel.reshape(n, -1), lin, ang, joint_vel]
+    if target is not None:
+        parts.append(_heading_direction(heading, root_pos, target))
+    return np.concatenate(parts, axis=1)
 
 
 def clip_amp_features(clip: MotionClip, target: np.ndarray | None = None) -> np.ndarray:
@@ -66,10 +73,7 @@ def clip_amp_features(clip: MotionClip, target: np.ndarray | None = None) -> np.
     world ``target``, (T, AMP_FEATURE_DIM + TARGET_FEATURE_DIM), each frame's direction to it appended."""
     root_lin, root_ang, joint_vel = clip.velocities()
     key_pos = clip.fk().body_pos[:, KEY_BODY_INDICES]
-    feats = amp_features(clip.root_pos, clip.root_quat, clip.joints, root_lin, root_ang, joint_vel, key_pos)
-    if target is None:
-        return feats
-    return np.concatenate([feats, target_features(clip.root_pos, clip.root_quat, target)], axis=1)
+    return amp_features(clip.root_pos, clip.root_quat, clip.joints, root_lin, root_ang, joint_vel, key_pos, target)
 
 
 class AMPReferenceSampler:

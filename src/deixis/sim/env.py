@@ -26,7 +26,7 @@ from deixis.motion.clip import MotionClip
 from deixis.motion.profiles import minimum_jerk
 from deixis.pointing import pointing_angle, rest_eye
 from deixis.sim import rewards as rw
-from deixis.sim.amp import KEY_BODY_INDICES, amp_feature_dim, amp_features, target_features
+from deixis.sim.amp import KEY_BODY_INDICES, amp_feature_dim, amp_features
 from deixis.sim.config import SimConfig
 from deixis.sim.reward_terms import reward_terms, total, weighted_terms
 from deixis.sim.goals import sample_elevation_targets, sample_space_targets, side_hands
@@ -248,11 +248,9 @@ class PointingVecEnv(VectorEnv):
         qpos, qvel = phys.qpos[ids], phys.qvel[ids]
         root_quat = qpos[:, 3:7]
         ang_world = tf.quat_rotate(root_quat, qvel[:, 3:6])
-        feats = amp_features(qpos[:, :3], root_quat, qpos[:, 7:], qvel[:, :3], ang_world, qvel[:, 6:],
-                             phys.body_pos[ids][:, KEY_BODY_INDICES])
-        if not self.config.amp.condition_on_target:
-            return feats
-        return np.concatenate([feats, target_features(qpos[:, :3], root_quat, self.target[ids])], axis=1)
+        target = self.target[ids] if self.config.amp.condition_on_target else None
+        return amp_features(qpos[:, :3], root_quat, qpos[:, 7:], qvel[:, :3], ang_world, qvel[:, 6:],
+                            phys.body_pos[ids][:, KEY_BODY_INDICES], target)
 
     def set_goal(self, target: np.ndarray, hand: str | None = None, ids: np.ndarray | None = None) -> np.ndarray:
         """Change the goal of the running episodes of envs ``ids`` (all when None) in place: world ``target``
